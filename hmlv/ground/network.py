@@ -169,11 +169,64 @@ class GroundNetwork:
             object.__setattr__(self, "_occ_cache", cached)
         return cached
 
+    @classmethod
+    def from_clauses(
+        cls,
+        n_vars: int,
+        clauses: list[list[int]],
+        weights: list[float],
+        hard: list[bool] | None = None,
+        blocks: list[list[int]] | None = None,
+    ) -> GroundNetwork:
+        """Build a small network by hand (tests, examples).
+
+        ``clauses`` use DIMACS-style signed, 1-based variables: ``[1, -2]`` is
+        ``x0 v !x1``.  Variables are named ``X(V0)``, ``X(V1)``, ... and are all
+        query atoms.
+
+        Examples
+        --------
+        >>> net = GroundNetwork.from_clauses(2, [[1, -2], [2]], [1.5, -0.5])
+        >>> net.n_vars, net.n_clauses, net.lits.tolist()
+        (2, 2, [0, 3, 2])
+        """
+        from hmlv.ground.model import Clause, CompiledModel, Predicate, TypeDomain
+
+        names = tuple(f"V{i}" for i in range(n_vars))
+        model = CompiledModel(
+            types={"var": TypeDomain("var", names, (None,) * n_vars)},
+            predicates=(Predicate("X", ("var",), (False,)),),
+            clauses=(Clause((), (), 0.0, False, ()),),
+            formulas=(),
+        )
+        lits = [2 * (abs(x) - 1) + (x < 0) for c in clauses for x in c]
+        lit_ptr = np.zeros(len(clauses) + 1, dtype=np.int64)
+        np.cumsum([len(c) for c in clauses], out=lit_ptr[1:])
+        blocks = blocks or []
+        block_ptr = np.zeros(len(blocks) + 1, dtype=np.int64)
+        np.cumsum([len(b) for b in blocks], out=block_ptr[1:])
+        return cls(
+            model=model,
+            atoms=AtomIndex(("X",), ((n_vars,),), np.array([0, n_vars], dtype=np.int64)),
+            var_atom=np.arange(n_vars, dtype=np.int64),
+            lit_ptr=lit_ptr,
+            lits=np.array(lits, dtype=np.int32),
+            weight=np.array(weights, dtype=np.float64),
+            hard=np.array(hard if hard is not None else [False] * len(clauses), dtype=bool),
+            clause_source=np.zeros(len(clauses), dtype=np.int32),
+            block_ptr=block_ptr,
+            block_vars=np.array([v for b in blocks for v in b], dtype=np.int32),
+            query_atoms=np.arange(n_vars, dtype=np.int64),
+            query_var=np.arange(n_vars, dtype=np.int32),
+            is_query=np.ones(n_vars, dtype=bool),
+        )
+
     def atom_name(self, atom_id: int) -> str:
         """Alchemy's text of a ground atom: ``Name(C1,C2)``, or ``Name`` when 0-ary."""
         p, args = self.atoms.decode_one(int(atom_id))
         pred = self.model.predicates[p]
         if not pred.arg_types:
             return pred.name
-        names = [self.model.types[t].constants[i] for t, i in zip(pred.arg_types, args, strict=True)]
+        names = [self.model.types[t].constants[i]
+                 for t, i in zip(pred.arg_types, args, strict=True)]
         return f"{pred.name}({','.join(names)})"

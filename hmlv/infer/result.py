@@ -40,6 +40,12 @@ class InferenceResult:
         Probability of each query formula of the network (conjunctions).
     extra : dict
         Algorithm-specific figures (e.g. BP's final max message change).
+    query_atoms : tuple of str
+        Filled by the high-level API (``hmlv.infer``): Alchemy text of each
+        query atom, in output order.
+    query_marginals : float64[n_queries] or None
+        Filled by the high-level API: marginal of each query atom (0.5 for a
+        free atom), aligned with ``query_atoms``.
     """
 
     method: str
@@ -53,3 +59,11 @@ class InferenceResult:
     hard_violated: int | None = None
     formula_probabilities: tuple = ()
     extra: dict = field(default_factory=dict)
+    query_atoms: tuple = ()
+    query_marginals: np.ndarray | None = None
+
+    def marginal_map(self) -> dict[str, float]:
+        """``{atom text: marginal}`` of the query atoms (filled by the high-level API)."""
+        if self.query_marginals is None:
+            return {}
+        return dict(zip(self.query_atoms, self.query_marginals.tolist(), strict=True))
