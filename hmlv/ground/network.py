@@ -117,6 +117,13 @@ class GroundNetwork:
     query_formulas : tuple
         Ground conjunction query items (``P(A)^Q(B)``) as tuples of
         ``(global atom id, positive)``; Alchemy prints their probability.
+    stats : dict
+        Grounding figures (candidate groundings, seconds, ...).
+    query_value : float64[n_queries] or None
+        For each query atom with ``query_var == -1``, its exact marginal: 0.5
+        for a free atom, 0 for an atom held false because another atom of its
+        ``!`` block is true in the evidence, 1/k for a member of a block of k
+        unknown atoms that no clause touches; NaN where ``query_var >= 0``.
     """
 
     model: CompiledModel
@@ -134,6 +141,7 @@ class GroundNetwork:
     is_query: np.ndarray
     query_formulas: tuple = ()
     stats: dict = field(default_factory=dict)
+    query_value: np.ndarray | None = None
 
     @property
     def n_vars(self) -> int:

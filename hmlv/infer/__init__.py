@@ -15,6 +15,7 @@ Every algorithm lives in its own module, which exposes
 from __future__ import annotations
 
 import importlib
+import sys
 from types import ModuleType
 
 from hmlv.errors import ConfigError, did_you_mean
@@ -47,3 +48,19 @@ def get_method(name: str) -> ModuleType:
             f"unknown inference method '{name}'{did_you_mean(name, METHODS)}; "
             f"expected one of {', '.join(sorted(METHODS))}") from None
     return importlib.import_module(path)
+
+
+class _CallableModule(ModuleType):
+    """``hmlv.infer`` is both this package and the function :func:`hmlv.infer.api.infer`.
+
+    Importing any ``hmlv.infer.*`` module binds the package to the name
+    ``hmlv.infer``, so the package itself forwards calls to the function.
+    """
+
+    def __call__(self, *args, **kwargs):
+        from hmlv.infer.api import infer
+
+        return infer(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -1,0 +1,178 @@
+"""Inference benchmark: hmlv infer beside Alchemy's timings on the shared problems (issue 3).
+
+Runs ``hmlv infer`` (one subprocess per run, timed with ``/usr/bin/time`` when
+present, else ``resource.getrusage``) on ``../shared/bench/problems/smokers-N``
+with ``-bp``, ``-ms`` and ``-m``, and on ``layer1/layer1-N`` with ``-bp`` and
+``-ms``; prints hmlv's CPU seconds and peak memory beside Alchemy's figures
+(``TIMINGS.md``, ``TIMINGS-large.md``, ``layer1/ALCHEMY.md``) as ratios, and the
+largest difference of hmlv's marginals from Alchemy's result files.
+
+Usage::
+
+    python benchmarks/bench_infer.py [--sizes 100,1000,20000] [--methods bp,ms,m]
+                                     [--layers 60,200,500] [--shared PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+FLAG = {"bp": "-bp", "ms": "-ms", "m": "-m"}
+
+
+def alchemy_table(path: Path, columns: dict[str, int]) -> dict[tuple[int, str], dict]:
+    """Rows ``| N | method | ...`` of a Markdown table as {(N, method): {name: value}}."""
+    out = {}
+    if not path.exists():
+        return out
+    for line in path.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 3 or not cells[0].isdigit():
+            continue
+        method = {"map": "m"}.get(cells[1], cells[1])
+        row = {}
+        for name, idx in columns.items():
+            try:
+                row[name] = float(cells[idx])
+            except (ValueError, IndexError):
+                pass
+        out[(int(cells[0]), method)] = row
+    return out
+
+
+def read_result(path: Path) -> dict[str, float]:
+    out = {}
+    if not path.exists():
+        return out
+    for line in path.read_text().splitlines():
+        head, _, tail = line.rpartition(" ")
+        try:
+            out[head] = float(tail)
+        except ValueError:
+            continue
+    return out
+
+
+def run_hmlv(args: list[str], cwd: Path) -> tuple[float, float, str]:
+    """(CPU seconds, peak RSS MB, stderr) of one ``hmlv infer`` subprocess."""
+    cmd = [sys.executable, "-m", "hmlv.cli", "infer", *args, "--quiet"]
+    timer = shutil.which("time") or ("/usr/bin/time" if os.path.exists("/usr/bin/time") else None)
+    if timer:
+        with tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
+            proc = subprocess.run([timer, "-o", tf.name, "-f", "%U %S %M", *cmd], cwd=cwd,
+                                  capture_output=True, text=True)
+            fields = open(tf.name).read().split()[-3:]
+            user, system, rss_kb = float(fields[0]), float(fields[1]), float(fields[2])
+            cpu, rss = user + system, rss_kb / 1024
+    else:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        rss = after.ru_maxrss / 1024
+    if proc.returncode != 0:
+        raise SystemExit(f"hmlv failed ({proc.returncode}): {' '.join(args)}\n{proc.stderr}")
+    return cpu, rss, proc.stderr.strip()
+
+
+def max_diff(got: dict[str, float], want: dict[str, float]) -> tuple[float, int]:
+    common = [a for a in want if a in got]
+    if not common:
+        return float("nan"), 0
+    return max(abs(got[a] - want[a]) for a in common), len(common)
+
+
+def ratio(a: float | None, b: float | None) -> str:
+    if a is None or b is None or b == 0:
+        return "-"
+    return f"{a / b:.3g}"
+
+
+def fmt(x: float | None, spec: str = ".3g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def warm_up(problems: Path, tmp: Path) -> None:
+    """One tiny run per method so that numba's compile cache is filled before timing."""
+    for m in FLAG.values():
+        run_hmlv(["-i", "smokers-10.mln", "-e", "smokers-10.db", "-r", str(tmp / "w.result"),
+                  "-q", "Smokes,Cancer", m], problems)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", default="100,200,500,1000,2000,5000,10000,20000")
+    ap.add_argument("--methods", default="bp,ms,m")
+    ap.add_argument("--layers", default="60,200,500")
+    ap.add_argument("--shared", default=str(REPO.parent / "shared"))
+    opts = ap.parse_args(argv)
+    shared = Path(opts.shared)
+    problems = shared / "bench" / "problems"
+    alchemy = shared / "bench" / "alchemy"
+    if not problems.exists():
+        print(f"{problems} is absent; nothing to benchmark", file=sys.stderr)
+        return 1
+    small = alchemy_table(alchemy / "TIMINGS.md", {"cpu": 4, "rss": 5})
+    large = alchemy_table(alchemy / "TIMINGS-large.md", {"cpu": 3, "rss": 4})
+    ref = {**small, **large}
+    layer_ref = alchemy_table(problems / "layer1" / "ALCHEMY.md", {"cpu": 3, "rss": 4,
+                                                                   "clauses": 5})
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        warm_up(problems, tmp)
+        print("smokers-N: hmlv infer -q Smokes,Cancer "
+              "(CPU = user+sys seconds; ratio = hmlv/Alchemy)")
+        print(f"{'N':>6} {'method':>6} {'hmlv CPU':>9} {'Alch CPU':>9} {'ratio':>7} "
+              f"{'hmlv MB':>8} {'Alch MB':>8} {'ratio':>6} {'BP maxdiff':>10}  "
+              "ground atoms/clauses")
+        for n in [int(x) for x in opts.sizes.split(",") if x]:
+            for method in [m for m in opts.methods.split(",") if m]:
+                out = tmp / f"s{n}.{method}.result"
+                args = ["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r", str(out),
+                        "-q", "Smokes,Cancer", FLAG[method]]
+                cpu, rss, err = run_hmlv(args, problems)
+                a = ref.get((n, method), {})
+                diff = ""
+                if method == "bp":
+                    d, k = max_diff(read_result(out),
+                                    read_result(alchemy / "results" / f"smokers-{n}.bp.result"))
+                    diff = f"{d:.3g} ({k})"
+                sizes = re.search(r"(\d+) ground atoms, (\d+) ground clauses", err)
+                size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
+                print(f"{n:>6} {method:>6} {cpu:>9.2f} {fmt(a.get('cpu')):>9} "
+                      f"{ratio(cpu, a.get('cpu')):>7} {rss:>8.0f} {fmt(a.get('rss')):>8} "
+                      f"{ratio(rss, a.get('rss')):>6} {diff:>10}  {size}", flush=True)
+        print()
+        print("layer1-N: hmlv infer -q lstructure (Alchemy grounds every pair)")
+        print(f"{'N':>6} {'method':>6} {'hmlv CPU':>9} {'Alch CPU':>9} {'ratio':>7} "
+              f"{'hmlv MB':>8} {'Alch MB':>8} {'maxdiff':>14}  ground atoms/clauses")
+        layer_dir = problems / "layer1"
+        for n in [int(x) for x in opts.layers.split(",") if x]:
+            for method in ("bp", "ms"):
+                out = tmp / f"l{n}.{method}.result"
+                args = ["-i", f"layer1-{n}.mln", "-e", f"layer1-{n}.db", "-r", str(out),
+                        "-q", "lstructure", FLAG[method]]
+                cpu, rss, err = run_hmlv(args, layer_dir)
+                a = layer_ref.get((n, method), {})
+                want = read_result(alchemy / "results" / "layer1" / f"layer1-{n}.{method}.result")
+                d, k = max_diff(read_result(out), want)
+                diff = f"{d:.3g} ({k})" if k else "-"
+                sizes = re.search(r"(\d+) ground atoms, (\d+) ground clauses", err)
+                size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
+                print(f"{n:>6} {method:>6} {cpu:>9.2f} {fmt(a.get('cpu')):>9} "
+                      f"{ratio(cpu, a.get('cpu')):>7} {rss:>8.0f} {fmt(a.get('rss')):>8} "
+                      f"{diff:>14}  {size}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
