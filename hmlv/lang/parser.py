@@ -1,0 +1,469 @@
+"""Parse ``.mln`` text into AST statements with lark (LALR, transformer at construction).
+
+The grammar is ``mln.lark`` beside this module.  :func:`parse_statements` turns
+one file's text into a list of statements; ``#include`` lines stay
+:class:`~hmlv.lang.ast.Include` statements (the loader in :mod:`hmlv.lang.loader`
+resolves them), and a lone ``P(a, b)`` / ``P`` line without weight or period stays
+a :class:`DeclOrFormula` until the loader knows whether ``P`` is declared.
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+from dataclasses import dataclass, field
+from importlib import resources
+
+import lark
+from lark import Token, Transformer
+
+from hmlv.errors import MLNSyntaxError, SourceSpan
+from hmlv.lang import ast
+
+__all__ = [
+    "DeclOrFormula",
+    "parse_statements",
+    "token_description",
+    "syntax_error",
+    "normalize_newlines",
+]
+
+
+@dataclass(frozen=True)
+class DeclOrFormula:
+    """``P(t1, .., tn)`` or ``P`` alone on a line: a declaration unless P is declared."""
+
+    atom: ast.Atom
+    unique: tuple[bool, ...]
+    span: SourceSpan | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class _UniqueArg:
+    """``name!`` inside an argument list (only legal in a predicate declaration)."""
+
+    name: str
+    span: SourceSpan | None = field(default=None, compare=False)
+
+
+_TOKEN_NAMES = {
+    "_NL": "end of line",
+    "$END": "end of file",
+    "OR": "'v'",
+    "AND": "'^'",
+    "IMPLIES": "'=>'",
+    "EQUIV": "'<=>'",
+    "NOT": "'!'",
+    "PERIOD": "'.'",
+    "NUMBER": "number",
+    "NAME": "name",
+    "STRING": "string",
+    "QUANT": "quantifier",
+}
+
+
+def token_description(token: Token) -> str:
+    """Human wording of an unexpected token."""
+    if token.type in ("_NL", "$END"):
+        return _TOKEN_NAMES[token.type]
+    text = str(token).strip()
+    return f"'{text}'" if text else _TOKEN_NAMES.get(token.type, token.type)
+
+
+class _Context:
+    """Per-parse state shared by the transformer callbacks (path and source lines)."""
+
+    def __init__(self) -> None:
+        self.path = "<string>"
+        self.lines: list[str] = []
+        self.line_offset = 0
+
+    def span(self, line: int, column: int, end_column: int | None = None) -> SourceSpan:
+        line += self.line_offset
+        source = self.lines[line - 1] if 0 < line <= len(self.lines) else None
+        return SourceSpan(self.path, line, column, end_column, source)
+
+    def token_span(self, token: Token) -> SourceSpan:
+        end = token.column + len(token) if token.line == token.end_line else None
+        return self.span(token.line, token.column, end)
+
+    def error(self, message: str, span: SourceSpan | None) -> MLNSyntaxError:
+        return MLNSyntaxError(message, span)
+
+
+def syntax_error(
+    exc: lark.exceptions.LarkError, ctx: _Context, cls: type = MLNSyntaxError
+) -> Exception:
+    """Turn a lark exception into a located hmlv syntax error."""
+    if isinstance(exc, lark.exceptions.UnexpectedToken):
+        token = exc.token
+        if token.type == "$END" or token.line is None:
+            return _eof_error(ctx, cls)
+        span = ctx.token_span(token)
+        if token.type == "_NL":
+            span = ctx.span(token.line, token.column)
+        hint = ""
+        if token.type == "NAME" and str(token) == "v":
+            hint = " (the connective 'v' needs a blank before it and after it)"
+        return cls(f"syntax error: unexpected {token_description(token)}{hint}", span)
+    if isinstance(exc, lark.exceptions.UnexpectedCharacters):
+        line_text = ctx.lines[exc.line - 1 + ctx.line_offset] if ctx.lines else ""
+        char = line_text[exc.column - 1] if 0 < exc.column <= len(line_text) else exc.char
+        hint = {"|": " (Alchemy writes 'or' as ' v ')", "&": " (Alchemy writes 'and' as '^')"}
+        return cls(
+            f"syntax error: unexpected character '{char}'{hint.get(char, '')}",
+            ctx.span(exc.line, exc.column),
+        )
+    if isinstance(exc, lark.exceptions.UnexpectedEOF):
+        return _eof_error(ctx, cls)
+    return cls(f"syntax error: {exc}", None)
+
+
+def _eof_error(ctx: _Context, cls: type) -> Exception:
+    """ "Unexpected end of file", placed after the last character of the last non-blank line."""
+    lines = ctx.lines[ctx.line_offset :] if ctx.line_offset else ctx.lines
+    line = len(lines)
+    while line > 1 and not lines[line - 1].strip():
+        line -= 1
+    text = lines[line - 1] if lines else ""
+    return cls("unexpected end of file", ctx.span(max(line, 1), len(text.rstrip()) + 1))
+
+
+def _first_span(*items) -> SourceSpan | None:
+    for item in items:
+        span = item.span if not isinstance(item, Token) else None
+        if span is not None:
+            return span
+    return None
+
+
+def _flatten(kind: type, left, right) -> tuple:
+    parts = []
+    for part in (left, right):
+        parts.extend(part.items if isinstance(part, kind) else (part,))
+    return tuple(parts)
+
+
+class _MLNTransformer(Transformer):
+    """Builds AST nodes as the LALR parser reduces (no parse tree is kept)."""
+
+    def __init__(self, ctx: _Context) -> None:
+        super().__init__(visit_tokens=False)
+        self.ctx = ctx
+
+    # -- terms
+    def name_term(self, children):
+        (tok,) = children
+        span = self.ctx.token_span(tok)
+        name = str(tok)
+        if name[0].isupper():
+            return ast.Constant(name, span=span)
+        return ast.Variable(name, span=span)
+
+    def string_term(self, children):
+        (tok,) = children
+        return ast.Constant(str(tok), span=self.ctx.token_span(tok))
+
+    def number_term(self, children):
+        (tok,) = children
+        return ast.Constant(str(int(float(tok))), is_int=True, span=self.ctx.token_span(tok))
+
+    def plus_term(self, children):
+        plus, tok = children
+        span = self.ctx.span(plus.line, plus.column, tok.column + len(tok))
+        if str(tok)[0].isupper():
+            raise self.ctx.error(f"'+' must be followed by a variable, not '{tok}'", span)
+        return ast.Variable(str(tok), plus=True, span=span)
+
+    _ARITH = {"+": "plus", "-": "minus", "*": "times", "/": "dividedBy", "%": "mod"}
+
+    def arith(self, children):
+        left, op, right = children
+        self._no_unique((left, right))
+        return ast.FunctionTerm(
+            self._ARITH[str(op).strip()], (left, right), span=self.ctx.token_span(op)
+        )
+
+    def func_term(self, children):
+        tok, *args = children
+        self._no_unique(args)
+        return ast.FunctionTerm(str(tok), tuple(args), span=self.ctx.token_span(tok))
+
+    def unique_term(self, children):
+        tok, _bang = children
+        return _UniqueArg(str(tok), span=self.ctx.token_span(tok))
+
+    def _no_unique(self, args) -> None:
+        for arg in args:
+            if isinstance(arg, _UniqueArg):
+                raise self.ctx.error(
+                    "'!' after an argument is only allowed in a predicate declaration", arg.span
+                )
+
+    # -- atoms and comparisons
+    def atom(self, children):
+        star = None
+        if isinstance(children[0], Token) and children[0].type == "STAR":
+            star = children[0]
+            children = children[1:]
+        tok, *args = children
+        start = star if star is not None else tok
+        span = self.ctx.span(start.line, start.column, tok.column + len(tok))
+        if any(isinstance(a, _UniqueArg) for a in args):
+            if star is not None:
+                self._no_unique(args)
+            return _PendingAtom(ast.Atom(str(tok), tuple(args), span=span))
+        return ast.Atom(str(tok), tuple(args), star=star is not None, span=span)
+
+    atom0 = atom
+
+    def comparison(self, children):
+        left, op, right = children
+        self._no_unique((left, right))
+        return ast.Comparison(str(op), left, right, span=self.ctx.token_span(op))
+
+    def equality(self, children):
+        left, right = children
+        self._no_unique((left, right))
+        return ast.Comparison("=", left, right, span=_first_span(left, right))
+
+    # -- connectives
+    def _check(self, *items) -> None:
+        for item in items:
+            if isinstance(item, _PendingAtom):
+                self._no_unique(item.atom.args)
+
+    def not_op(self, children):
+        bang, body = children
+        self._check(body)
+        span = self.ctx.token_span(bang)
+        if isinstance(body, ast.Atom) and body.star:
+            raise self.ctx.error("'!' and '*' cannot both be applied to an atom", span)
+        return ast.Not(body, span=span)
+
+    def and_op(self, children):
+        left, _op, right = children
+        self._check(left, right)
+        return ast.And(_flatten(ast.And, left, right), span=_first_span(left, right))
+
+    def or_op(self, children):
+        left, _op, right = children
+        self._check(left, right)
+        return ast.Or(_flatten(ast.Or, left, right), span=_first_span(left, right))
+
+    def implies_op(self, children):
+        left, _op, right = children
+        self._check(left, right)
+        return ast.Implies(left, right, span=_first_span(left, right))
+
+    def equiv_op(self, children):
+        left, _op, right = children
+        self._check(left, right)
+        return ast.Equiv(left, right, span=_first_span(left, right))
+
+    def quantified(self, children):
+        quant, *names, body = children
+        self._check(body)
+        for name in names:
+            if not (name[0].islower() or name[0] in "_-"):
+                raise self.ctx.error(
+                    f"quantified variable '{name}' must begin with a lower-case letter",
+                    self.ctx.token_span(name),
+                )
+        kind = "EXIST" if str(quant).upper() == "EXIST" else "FORALL"
+        return ast.Quantified(
+            kind, tuple(str(n) for n in names), body, span=self.ctx.token_span(quant)
+        )
+
+    def indivisible(self, children):
+        bracket, body = children
+        self._check(body)
+        return ast.Indivisible(body, span=self.ctx.token_span(bracket))
+
+    # -- statements
+    def include(self, children):
+        inc, path = children
+        return ast.Include(_unquote(str(path)), span=self.ctx.token_span(inc))
+
+    def typeitem(self, children):
+        return children[0]
+
+    def typedecl(self, children):
+        head, *items = children
+        if (
+            not isinstance(head, (ast.Variable, ast.Constant))
+            or (isinstance(head, ast.Constant) and (head.is_int or head.name.startswith('"')))
+            or getattr(head, "plus", False)
+        ):
+            raise self.ctx.error("a type declaration needs a type name before '='", head.span)
+        kinds = {tok.type for tok in items}
+        span = head.span
+        if "ELLIPSIS" in kinds:
+            if (
+                len(items) != 3
+                or items[1].type != "ELLIPSIS"
+                or items[0].type != "NUMBER"
+                or (items[2].type != "NUMBER")
+            ):
+                raise self.ctx.error(
+                    "an integer range must be written {first, ..., last}",
+                    self.ctx.token_span(items[0]),
+                )
+            first, last = int(float(items[0])), int(float(items[2]))
+            if first > last:
+                raise self.ctx.error(
+                    f"empty integer range {{{first}, ..., {last}}}", self.ctx.token_span(items[0])
+                )
+            constants = tuple(ast.Constant(str(i), is_int=True) for i in range(first, last + 1))
+            return ast.TypeDecl(head.name, constants, (first, last), span=span)
+        if "NUMBER" in kinds and len(kinds) > 1:
+            bad = next(t for t in items if t.type != "NUMBER")
+            raise self.ctx.error(
+                "a type's constant list cannot mix numbers and names", self.ctx.token_span(bad)
+            )
+        constants = []
+        for tok in items:
+            tspan = self.ctx.token_span(tok)
+            if tok.type == "NUMBER":
+                constants.append(ast.Constant(str(int(float(tok))), is_int=True, span=tspan))
+            elif tok.type == "STRING":
+                constants.append(ast.Constant(str(tok), span=tspan))
+            else:
+                if not str(tok)[0].isupper():
+                    raise self.ctx.error(
+                        f"constant '{tok}' must begin with an upper-case letter or be a \"string\"",
+                        tspan,
+                    )
+                constants.append(ast.Constant(str(tok), span=tspan))
+        return ast.TypeDecl(head.name, tuple(constants), span=span)
+
+    def funcdecl(self, children):
+        ret, name, *types = children
+        return ast.FunctionDecl(
+            str(ret), str(name), tuple(str(t) for t in types), span=self.ctx.token_span(ret)
+        )
+
+    def weight(self, children):
+        (tok,) = children
+        return (float(tok), str(tok), False, self.ctx.token_span(tok))
+
+    def static_weight(self, children):
+        tok, _period = children
+        return (float(tok), str(tok), True, self.ctx.token_span(tok))
+
+    def formula(self, children):
+        weight = None
+        if isinstance(children[0], tuple):
+            weight, *children = children
+        sentence = children[0]
+        period = children[1] if len(children) > 1 else None
+        if weight is not None and period is not None:
+            raise self.ctx.error(
+                "a weight must not be specified for a formula that is terminated with a period",
+                weight[3],
+            )
+        span = weight[3] if weight is not None else getattr(sentence, "span", None)
+        if isinstance(sentence, _PendingAtom):
+            atom = sentence.atom
+            if weight is not None or period is not None:
+                self._no_unique(atom.args)
+            return self._decl_or_formula(atom, span)
+        if (
+            weight is None
+            and period is None
+            and isinstance(sentence, ast.Atom)
+            and not sentence.star
+            and all(_is_plain_name(a) for a in sentence.args)
+        ):
+            return self._decl_or_formula(sentence, span)
+        if weight is None:
+            return ast.Formula(sentence, hard=period is not None, span=span)
+        return ast.Formula(
+            sentence, weight=weight[0], static=weight[2], weight_text=weight[1], span=span
+        )
+
+    def _decl_or_formula(self, atom: ast.Atom, span) -> DeclOrFormula:
+        unique = tuple(isinstance(a, _UniqueArg) for a in atom.args)
+        for arg in atom.args:
+            if not _is_plain_name(arg):
+                raise self.ctx.error(
+                    "a predicate declaration takes type names as arguments",
+                    getattr(arg, "span", span),
+                )
+        return DeclOrFormula(atom, unique, span=span)
+
+    def start(self, children):
+        return children
+
+
+@dataclass(frozen=True)
+class _PendingAtom:
+    """An atom with ``name!`` arguments: legal only as a whole declaration line."""
+
+    atom: ast.Atom
+
+    @property
+    def span(self):
+        return self.atom.span
+
+
+def _is_plain_name(term) -> bool:
+    if isinstance(term, _UniqueArg):
+        return True
+    if isinstance(term, ast.Variable):
+        return not term.plus
+    return isinstance(term, ast.Constant) and not term.is_int and not term.name.startswith('"')
+
+
+_ESCAPES = {"n": "\n", "t": "\t", "b": "\b", "r": "\r", "f": "\f", "'": "'", '"': '"'}
+
+
+def _unquote(text: str) -> str:
+    """The content of a quoted string, with Alchemy's escapes resolved."""
+    return re.sub(r"\\(.)", lambda m: _ESCAPES.get(m.group(1), m.group(1)), text[1:-1])
+
+
+def normalize_newlines(text: str) -> str:
+    """Alchemy counts a carriage return as a newline; lark counts ``\\n`` only."""
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+_LOCK = threading.Lock()
+_PARSER: tuple[lark.Lark, _Context] | None = None
+
+
+def _parser() -> tuple[lark.Lark, _Context]:
+    global _PARSER
+    if _PARSER is None:
+        grammar = resources.files("hmlv.lang").joinpath("mln.lark").read_text()
+        ctx = _Context()
+        parser = lark.Lark(
+            grammar,
+            parser="lalr",
+            lexer="contextual",
+            transformer=_MLNTransformer(ctx),
+            maybe_placeholders=False,
+            cache=False,
+        )
+        _PARSER = (parser, ctx)
+    return _PARSER
+
+
+def parse_statements(text: str, path: str = "<string>") -> list:
+    """Parse one ``.mln`` file's text into statements (includes unresolved).
+
+    Raises
+    ------
+    MLNSyntaxError
+        With the file, line and column of the first syntax error.
+    """
+    parser, ctx = _parser()
+    with _LOCK:
+        ctx.path = path
+        text = normalize_newlines(text)
+        ctx.lines = text.split("\n")
+        ctx.line_offset = 0
+        try:
+            return parser.parse(text + "\n")
+        except lark.exceptions.LarkError as exc:
+            raise syntax_error(exc, ctx) from None
