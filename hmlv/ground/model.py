@@ -14,7 +14,7 @@ Conventions
   there; they appear only as literals whose ``predicate`` is one of
   :data:`BUILTIN_PREDICATES`, and the grounder evaluates them.
 * Function terms have already been removed by CNF conversion: ``f(x)`` becomes a
-  fresh variable ``v`` plus the literal ``!isReturnValueOf_f(v, x)``.  User
+  fresh variable ``v`` plus the literal ``!isReturnValueOf<f>(v, x)``.  User
   functions get their truth table from ``.db`` lines (``C = f(A)``); built-in
   functions (``succ``, ``plus``, ...) get theirs in ``CompiledModel.computed``.
 """
