@@ -1,0 +1,463 @@
+"""Contours with ellipse fitting: elliptical sectors, full or partial.
+
+The dilated edge map, with the found line segments erased, leaves the curved parts
+of the drawing.  The centre line of each remaining connected part is fitted with an
+ellipse (``cv2.fitEllipseAMS``); a good fit becomes a sector whose start and end angles are the
+ends of the arc its points cover, in ``cv2.ellipse``'s parametric convention.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from hmlv.vision.geometry import Sector
+
+__all__ = [
+    "fit_sectors",
+    "centreline_groups",
+    "centreline_points",
+    "arc_extent",
+    "ellipse_residual",
+    "merge_sectors",
+    "erase_segments",
+    "erase_sectors",
+    "lines_on_sectors",
+    "ridge_map",
+    "chord_segments",
+]
+
+
+def erase_segments(
+    mask: np.ndarray, segments: np.ndarray, *, thickness: int, extend: float = 0.0
+) -> np.ndarray:
+    """Copy of a binary map with each segment drawn over in black, ``thickness`` wide,
+    lengthened by ``extend`` pixels at both ends."""
+    out = mask.copy()
+    for x1, y1, x2, y2 in np.asarray(segments).reshape(-1, 4):
+        length = math.hypot(x2 - x1, y2 - y1)
+        if extend > 0 and length > 0:
+            ux, uy = (x2 - x1) / length, (y2 - y1) / length
+            x1, y1, x2, y2 = x1 - extend * ux, y1 - extend * uy, x2 + extend * ux, y2 + extend * uy
+        cv2.line(
+            out,
+            pt1=(round(x1), round(y1)),
+            pt2=(round(x2), round(y2)),
+            color=0,
+            thickness=int(thickness),
+        )
+    return out
+
+
+def _to_frame(points: np.ndarray, center, angle: float) -> np.ndarray:
+    r = math.radians(angle)
+    c, s = math.cos(r), math.sin(r)
+    d = points - np.asarray(center, dtype=float)
+    return np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
+
+
+def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
+    """RMS distance (pixels) of points from an ellipse, by the Sampson approximation.
+
+    With ``F = (x'/a)^2 + (y'/b)^2 - 1`` in the ellipse's frame, a point's distance is
+    approximately ``|F| / |grad F|`` (exact to first order near the curve).
+    """
+    a, b = axes
+    f = _to_frame(np.asarray(points, dtype=float), center, angle)
+    value = (f[:, 0] / a) ** 2 + (f[:, 1] / b) ** 2 - 1.0
+    grad = np.hypot(2.0 * f[:, 0] / a**2, 2.0 * f[:, 1] / b**2)
+    d = np.abs(value) / np.maximum(grad, 1e-12)
+    return float(np.sqrt(np.mean(d**2)))
+
+
+def arc_extent(
+    points: np.ndarray, center, axes, angle: float, *, bin_deg: float = 10.0
+) -> tuple[float, float]:
+    """Start and end (degrees) of the arc that points on an ellipse cover.
+
+    Each point's parametric angle ``t = atan2(y' / b, x' / a)`` (``x', y'`` in the
+    ellipse's frame) falls into a ``bin_deg`` wide bin; the arc is the complement of the
+    largest circular run of empty bins.  No empty bin gives ``(0, 360)``.
+
+    Returns
+    -------
+    (float, float)
+        ``start`` in ``[0, 360)`` and ``end`` with ``start < end <= start + 360``.
+    """
+    a, b = axes
+    f = _to_frame(np.asarray(points, dtype=float), center, angle)
+    t = np.degrees(np.arctan2(f[:, 1] / b, f[:, 0] / a)) % 360.0
+    n_bins = max(1, round(360.0 / bin_deg))
+    width = 360.0 / n_bins
+    occupied = np.zeros(n_bins, dtype=bool)
+    occupied[np.minimum((t / width).astype(int), n_bins - 1)] = True
+    if occupied.all():
+        return 0.0, 360.0
+    # largest circular run of empty bins
+    empty = ~occupied
+    doubled = np.concatenate([empty, empty])
+    best_len, best_start, run = 0, 0, 0
+    for i, e in enumerate(doubled):
+        run = run + 1 if e else 0
+        if run > best_len and run <= n_bins:
+            best_len, best_start = run, i - run + 1
+    gap_end = (best_start + best_len) % n_bins  # first occupied bin after the gap
+    # refine with the actual angles of the points at the arc's two ends
+    start_bin = gap_end
+    end_bin = (best_start - 1) % n_bins
+    in_start = t[np.minimum((t / width).astype(int), n_bins - 1) == start_bin]
+    in_end = t[np.minimum((t / width).astype(int), n_bins - 1) == end_bin]
+    start = float(in_start.min())
+    end = float(in_end.max())
+    if end <= start:
+        end += 360.0
+    return start, end
+
+
+def _fit_points(points: np.ndarray):
+    """Best of OpenCV's three ellipse fits (AMS, direct, plain) by :func:`ellipse_residual`.
+
+    On a partial arc the algebraic fits can differ widely; the one closest to the
+    points is kept.
+    """
+    pts = points.astype(np.float32)
+    best, best_res = None, np.inf
+    for method in (cv2.fitEllipseAMS, cv2.fitEllipseDirect, cv2.fitEllipse):
+        (cx, cy), (w, h), ang = method(pts)
+        a, b = w / 2.0, h / 2.0
+        if a < b:
+            a, b = b, a
+            ang += 90.0
+        if not np.isfinite([a, b, cx, cy]).all() or b <= 0:
+            continue
+        fit = ((float(cx), float(cy)), (float(a), float(b)), float(ang % 180.0))
+        res = ellipse_residual(points, *fit)
+        if res < best_res:
+            best, best_res = fit, res
+    if best is None:
+        return (math.nan, math.nan), (math.nan, math.nan), 0.0
+    return best
+
+
+def ridge_map(mask: np.ndarray) -> np.ndarray:
+    """Centre-line pixels of a binary map, ``bool[h, w]`` (see :func:`centreline_groups`)."""
+    return _ridge(mask)
+
+
+def _ridge(mask: np.ndarray) -> np.ndarray:
+    dist = cv2.distanceTransform(mask, distanceType=cv2.DIST_L2, maskSize=3)
+    return (dist > 0) & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
+
+
+def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.ndarray:
+    """Centre-line pixels of a binary map, ``float64[k, 2]`` (see :func:`centreline_groups`)."""
+    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
+    return np.stack([xs, ys], axis=1).astype(np.float64)
+
+
+def _near(p: np.ndarray, q: np.ndarray) -> bool:
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    qlo, qhi = q.min(axis=0), q.max(axis=0)
+    reach = np.linalg.norm(hi - lo) + np.linalg.norm(qhi - qlo)
+    return bool(np.linalg.norm((lo + hi) / 2 - (qlo + qhi) / 2) <= reach)
+
+
+def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
+    """Agglomerate curve pieces, best joint fit first (see :func:`fit_sectors`)."""
+    clusters = [q for q in pieces]
+    res = [residual_of(q) for q in clusters]
+    cache: dict[tuple[int, int], float] = {}
+    ids = list(range(len(clusters)))
+    next_id = len(clusters)
+
+    def joint_residual(i: int, j: int) -> float:
+        key = (min(ids[i], ids[j]), max(ids[i], ids[j]))
+        if key not in cache:
+            if not _near(clusters[i], clusters[j]):
+                cache[key] = np.inf
+            else:
+                joint = np.vstack([clusters[i], clusters[j]])
+                limit = join_px + 1.5 * min(res[i], res[j])
+                cache[key] = residual_of(joint) if fits(joint, limit) is not None else np.inf
+        return cache[key]
+
+    while len(clusters) > 1:
+        best, pair = np.inf, None
+        for i in range(len(clusters)):
+            for j in range(i + 1, len(clusters)):
+                r = joint_residual(i, j)
+                if r < best:
+                    best, pair = r, (i, j)
+        if pair is None:
+            break
+        i, j = pair
+        joint = np.vstack([clusters[i], clusters[j]])
+        for k in (j, i):
+            del clusters[k], res[k], ids[k]
+        clusters.append(joint)
+        res.append(residual_of(joint))
+        ids.append(next_id)
+        next_id += 1
+    return clusters
+
+
+def centreline_groups(
+    mask: np.ndarray, *, min_points: int, ridge: np.ndarray | None = None
+) -> list[np.ndarray]:
+    """Centre-line pixels of each connected part of a binary map.
+
+    The centre line of a stroke is the set of its pixels where the distance to the
+    background (``cv2.distanceTransform``) is a local maximum over 3 x 3; fitting on it
+    rather than on a contour keeps the two sides of a thick stroke from biasing the fit.
+
+    Returns
+    -------
+    list of ndarray
+        ``float64[k, 2]`` point arrays (``x, y``), one per part with ``k >= min_points``.
+    """
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    if n <= 1:
+        return []
+    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
+    lab = labels[ys, xs]
+    order = np.argsort(lab, kind="stable")
+    lab, xs, ys = lab[order], xs[order], ys[order]
+    bounds = np.flatnonzero(np.diff(lab)) + 1
+    groups = []
+    for chunk_x, chunk_y in zip(np.split(xs, bounds), np.split(ys, bounds), strict=True):
+        if len(chunk_x) >= max(min_points, 5):
+            groups.append(np.stack([chunk_x, chunk_y], axis=1).astype(np.float64))
+    return groups
+
+
+def fit_sectors(
+    mask: np.ndarray,
+    *,
+    min_points: int = 25,
+    max_residual_px: float = 1.5,
+    max_residual_rel: float = 0.05,
+    min_axis_px: float = 6.0,
+    max_axis_px: float = 1000.0,
+    min_extent_deg: float = 60.0,
+    full_min_deg: float = 300.0,
+    bin_deg: float = 10.0,
+    join_px: float = 0.5,
+    ridge: np.ndarray | None = None,
+    split: bool = False,
+) -> list[Sector]:
+    """Elliptical sectors of the connected parts of a binary map.
+
+    Each connected part's centre line (:func:`centreline_groups`) is fitted with an
+    ellipse (the best of OpenCV's fits); the arc its points cover gives start and end.
+    Nearby parts are joined, best joint fit first, while the ellipse fitted to both
+    together has an RMS residual of at most ``join_px`` plus 1.5 times the smaller
+    residual of the two alone, so a curve cut into pieces (where lines touching it were
+    erased) gives one sector.  With ``split``, a part that no ellipse fits is split in
+    two by 2-means (twice at most), for curves that touch (wheels side by side).
+
+    Parameters
+    ----------
+    mask : ndarray
+        ``uint8[h, w]`` binary map (dilated edges with straight segments erased).
+    min_points : int
+        Parts with fewer centre-line points are skipped.
+    max_residual_px, max_residual_rel : float
+        A fit is accepted when the RMS radial residual (:func:`ellipse_residual`) is at
+        most ``max_residual_px + max_residual_rel * b``.
+    min_axis_px, max_axis_px : float
+        Accepted range of the minor and major semi-axis.
+    min_extent_deg : float
+        Shorter arcs are skipped (their fits are unstable).
+    full_min_deg : float
+        Arcs at least this long are full (``Sector.full``).
+    bin_deg : float
+        Bin width of :func:`arc_extent`.
+    join_px : float
+        Residual limit of a joint fit of two parts.
+    split : bool
+        Split parts that fit no ellipse (only safe once straight lines are erased).
+    ridge : ndarray, optional
+        Precomputed :func:`ridge_map` of a map that contains ``mask`` (saves a distance
+        transform; the centre lines are then those of that map, restricted to ``mask``).
+
+    Returns
+    -------
+    list of Sector
+        Before de-duplication (see :func:`merge_sectors`).
+    """
+    limit_rel = max_residual_rel
+
+    def fits(pts: np.ndarray, limit: float | None = None):
+        center, (a, b), ang = _fit_points(pts)
+        if not np.isfinite([a, b, *center]).all() or not (min_axis_px <= b and a <= max_axis_px):
+            return None
+        bound = max_residual_px + limit_rel * b if limit is None else limit
+        if ellipse_residual(pts, center, (a, b), ang) > bound:
+            return None
+        return center, (a, b), ang
+
+    def _residual_of(pts: np.ndarray) -> float:
+        center, axes, ang = _fit_points(pts)
+        if not np.isfinite([*axes, *center]).all() or min(axes) <= 0:
+            return np.inf
+        return ellipse_residual(pts, center, axes, ang)
+
+    # pieces of one curve (split where lines were erased) are joined when a joint fit holds
+    pieces = centreline_groups(mask, min_points=max(5, min_points // 3), ridge=ridge)
+    clusters = _join_pieces(pieces, fits, _residual_of, join_px)
+    out: list[Sector] = []
+    todo = [(pts, 0) for pts in clusters]
+    while todo:
+        pts, depth = todo.pop()
+        if len(pts) < max(min_points, 5):
+            continue
+        fit = fits(pts)
+        if fit is None:
+            # two curves touching (wheels side by side) form one part: split it in two
+            if split and depth < 2 and len(pts) >= 2 * min_points:
+                todo.extend((half, depth + 1) for half in _two_means(pts))
+            continue
+        center, (a, b), ang = fit
+        start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
+        if end - start < min_extent_deg:
+            continue
+        full = end - start >= full_min_deg
+        out.append(Sector(center, (a, b), ang, start, end, full))
+    return out
+
+
+def _two_means(points: np.ndarray, iterations: int = 8) -> list[np.ndarray]:
+    """Split points into two groups by 2-means, started from two far-apart points."""
+    first = points[np.argmax(np.linalg.norm(points - points.mean(axis=0), axis=1))]
+    second = points[np.argmax(np.linalg.norm(points - first, axis=1))]
+    centres = np.array([first, second])
+    for _ in range(iterations):
+        d = np.linalg.norm(points[:, None, :] - centres[None, :, :], axis=2)
+        label = np.argmin(d, axis=1)
+        if label.min() == label.max():
+            return [points]
+        centres = np.array([points[label == k].mean(axis=0) for k in (0, 1)])
+    return [points[label == 0], points[label == 1]]
+
+
+def merge_sectors(sectors: list[Sector], *, center_px: float = 6.0, axes_rel: float = 0.2):
+    """Merge sectors that are one curve found twice (both sides of a stroke, or fit + circle).
+
+    Two sectors are the same when their centres are within
+    ``max(center_px, 0.1 * a)`` and both semi-axes differ by at most
+    ``max(center_px, axes_rel * a)``; the one covering the longer arc is kept.
+
+    Returns
+    -------
+    list of Sector
+    """
+    kept: list[Sector] = []
+    for s in sorted(sectors, key=lambda s: -s.extent):
+        for k in kept:
+            tol = max(center_px, 0.1 * k.axes[0])
+            atol = max(center_px, axes_rel * k.axes[0])
+            if (
+                math.dist(s.center, k.center) <= tol
+                and abs(s.axes[0] - k.axes[0]) <= atol
+                and abs(s.axes[1] - k.axes[1]) <= atol
+            ):
+                break
+        else:
+            kept.append(s)
+    return kept
+
+
+def erase_sectors(mask: np.ndarray, sectors: list[Sector], *, thickness: int) -> np.ndarray:
+    """Copy of a binary map with each sector's arc drawn over in black, ``thickness`` wide."""
+    out = mask.copy()
+    for s in sectors:
+        pts = np.rint(s.arc_points(n=max(16, int(s.extent / 3)))).astype(np.int32)
+        cv2.polylines(out, [pts.reshape(-1, 1, 2)], isClosed=False, color=0, thickness=thickness)
+    return out
+
+
+def lines_on_sectors(segments: np.ndarray, sectors: list[Sector], *, tol_px: float) -> np.ndarray:
+    """Which segments lie along a sector's ellipse (chords of a found curve).
+
+    A segment lies on an ellipse when 9 points spread evenly along it are all within
+    ``tol_px`` of the ellipse (Sampson distance, :func:`ellipse_residual`).
+
+    Returns
+    -------
+    ndarray
+        ``bool[n]``.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    out = np.zeros(len(segs), dtype=bool)
+    w = np.linspace(0.0, 1.0, 9)[:, None]
+    for i, (x1, y1, x2, y2) in enumerate(segs):
+        pts = (1 - w) * np.array([x1, y1]) + w * np.array([x2, y2])
+        for s in sectors:
+            f = _to_frame(pts, s.center, s.angle)
+            a, b = s.axes
+            value = (f[:, 0] / a) ** 2 + (f[:, 1] / b) ** 2 - 1.0
+            grad = np.hypot(2.0 * f[:, 0] / a**2, 2.0 * f[:, 1] / b**2)
+            if (np.abs(value) / np.maximum(grad, 1e-12)).max() <= tol_px:
+                out[i] = True
+                break
+    return out
+
+
+def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    p, q = seg[:2], seg[2:]
+    d = q - p
+    length2 = float(d @ d)
+    t = np.clip(((points - p) @ d) / max(length2, 1e-12), 0.0, 1.0)
+    return np.hypot(*(points - (p + t[:, None] * d)).T)
+
+
+def chord_segments(
+    segments: np.ndarray,
+    pieces: list[np.ndarray],
+    support: np.ndarray,
+    *,
+    reach_px: float,
+    strip_px: float,
+    max_residual_px: float,
+    join_px: float = 0.5,
+) -> np.ndarray:
+    """Which segments are chords of a curve: they continue curve pieces smoothly.
+
+    For a segment, the curve pieces (centre-line point groups left after the segments
+    were erased) with a point within ``reach_px`` of it are its neighbours; with at
+    least one neighbour, the segment's own support (``support`` points within
+    ``strip_px`` of it) and its neighbours are fitted with one ellipse.  The segment is a
+    chord when that fit's RMS residual is at most ``max_residual_px`` and at most
+    ``join_px`` plus 1.5 times the best residual of a neighbour alone.
+
+    Returns
+    -------
+    ndarray
+        ``bool[n]``.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    out = np.zeros(len(segs), dtype=bool)
+    if not pieces or len(support) == 0:
+        return out
+    for i, seg in enumerate(segs):
+        near = [q for q in pieces if _segment_distance(q, seg).min() <= reach_px]
+        if not near:
+            continue
+        own = support[_segment_distance(support, seg) <= strip_px]
+        if len(own) < 5:
+            continue
+        pts = np.vstack([own, *near])
+        center, axes, ang = _fit_points(pts)
+        if not np.isfinite([*axes, *center]).all() or min(axes) <= 0:
+            continue
+        res = ellipse_residual(pts, center, axes, ang)
+        alone = []
+        for q in near:
+            c, a, g = _fit_points(q)
+            if np.isfinite([*a, *c]).all() and min(a) > 0:
+                alone.append(ellipse_residual(q, c, a, g))
+        best = min(alone) if alone else max_residual_px
+        out[i] = res <= max_residual_px and res <= join_px + 1.5 * best
+    return out

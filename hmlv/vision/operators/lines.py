@@ -1,0 +1,273 @@
+"""Probabilistic Hough line segments, and merging of collinear duplicates.
+
+A drawn edge of some thickness gives several Hough segments (both sides of the
+stroke, pieces split by noise); :func:`merge_segments` joins those that lie on one
+line so that one drawn edge gives one segment.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+__all__ = ["hough_segments", "merge_segments", "straight_segments"]
+
+
+def hough_segments(
+    edges: np.ndarray,
+    *,
+    threshold: int,
+    min_length: float,
+    max_gap: float,
+    rho: float = 1.0,
+    theta_deg: float = 1.0,
+) -> np.ndarray:
+    """Line segments of a binary edge map (``cv2.HoughLinesP``).
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``uint8[h, w]`` edge map (non-zero = edge).
+    threshold : int
+        Accumulator threshold (votes).
+    min_length : float
+        Shortest segment returned.
+    max_gap : float
+        Largest gap between collinear points linked into one segment.
+    rho, theta_deg : float
+        Accumulator resolution in pixels and degrees.
+
+    Returns
+    -------
+    ndarray
+        ``float64[n, 4]`` rows ``x1, y1, x2, y2``.
+    """
+    found = cv2.HoughLinesP(
+        edges,
+        rho=rho,
+        theta=math.radians(theta_deg),
+        threshold=int(threshold),
+        minLineLength=min_length,
+        maxLineGap=max_gap,
+    )
+    if found is None:
+        return np.zeros((0, 4))
+    return found.reshape(-1, 4).astype(np.float64)
+
+
+def merge_segments(
+    segments: np.ndarray,
+    *,
+    angle_deg: float = 4.0,
+    distance_px: float = 5.0,
+    gap_px: float = 12.0,
+) -> np.ndarray:
+    """Merge segments lying on one line into a single segment.
+
+    Segments are taken longest first; each joins the first existing group whose
+    fitted line it matches: the angle between them is at most ``angle_deg``, both of
+    its endpoints lie within ``distance_px`` of the group's line, and the gap between
+    its projection and the group's extent along the line is at most ``gap_px``
+    (overlap counts as no gap).  A group's line is refitted (length-weighted principal
+    axis of its endpoints) after each join, and the merged segment spans the extreme
+    projections of its members' endpoints.  Groups are re-merged until nothing changes.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    angle_deg, distance_px, gap_px : float
+        The merge tolerances.
+
+    Returns
+    -------
+    ndarray
+        ``float64[m, 4]``, ``m <= n``, ordered longest first.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    while True:
+        merged = _merge_pass(segs, angle_deg, distance_px, gap_px)
+        if len(merged) == len(segs):
+            return merged
+        segs = merged
+
+
+def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: float):
+    n = len(segs)
+    if n == 0:
+        return np.zeros((0, 4))
+    lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+    order = np.argsort(-lengths, kind="stable")
+    cos_tol = math.cos(math.radians(angle_deg))
+    # per group (preallocated): weighted moments of the member endpoints, fitted line
+    # (centre, direction) and the extent of the members along it
+    moments = np.zeros((n, 6))  # sum w, sum wx, sum wy, sum wxx, sum wxy, sum wyy
+    centre = np.zeros((n, 2))
+    direction = np.zeros((n, 2))
+    extent = np.zeros((n, 2))
+    members: list[list[int]] = []
+    for i in order:
+        p, q = segs[i, :2], segs[i, 2:]
+        length = lengths[i]
+        g = -1
+        m = len(members)
+        if m and length > 0:
+            u = (q - p) / length
+            C, D = centre[:m], direction[:m]
+            cosang = np.abs(D @ u)
+            nx, ny = -D[:, 1], D[:, 0]
+            dp = np.abs((p[0] - C[:, 0]) * nx + (p[1] - C[:, 1]) * ny)
+            dq = np.abs((q[0] - C[:, 0]) * nx + (q[1] - C[:, 1]) * ny)
+            tp = (p[0] - C[:, 0]) * D[:, 0] + (p[1] - C[:, 1]) * D[:, 1]
+            tq = (q[0] - C[:, 0]) * D[:, 0] + (q[1] - C[:, 1]) * D[:, 1]
+            gap = np.maximum(np.minimum(tp, tq) - extent[:m, 1], extent[:m, 0] - np.maximum(tp, tq))
+            ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= gap_px)
+            hits = np.flatnonzero(ok)
+            if len(hits):
+                g = int(hits[0])
+        if g < 0:
+            g = len(members)
+            members.append([])
+        members[g].append(int(i))
+        w = length + 1e-9
+        for x, y in (p, q):
+            moments[g] += (w, w * x, w * y, w * x * x, w * x * y, w * y * y)
+        _refit(g, moments, centre, direction, extent, segs, members[g], u0=q - p)
+    out = np.empty((len(members), 4))
+    for g in range(len(members)):
+        c, d, (lo, hi) = centre[g], direction[g], extent[g]
+        out[g, :2] = c + lo * d
+        out[g, 2:] = c + hi * d
+    lens = np.hypot(out[:, 2] - out[:, 0], out[:, 3] - out[:, 1])
+    return out[np.argsort(-lens, kind="stable")]
+
+
+def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
+    """Length-weighted principal axis of a group's endpoints, and its extent."""
+    sw, sx, sy, sxx, sxy, syy = moments[g]
+    cx, cy = sx / sw, sy / sw
+    vxx, vxy, vyy = sxx / sw - cx * cx, sxy / sw - cx * cy, syy / sw - cy * cy
+    if len(idx) == 1:
+        d = u0 / max(float(np.hypot(*u0)), 1e-12)
+    else:
+        theta = 0.5 * math.atan2(2.0 * vxy, vxx - vyy)
+        d = np.array([math.cos(theta), math.sin(theta)])
+    centre[g] = (cx, cy)
+    direction[g] = d
+    pts = segs[idx].reshape(-1, 2)
+    t = (pts[:, 0] - cx) * d[0] + (pts[:, 1] - cy) * d[1]
+    extent[g] = (float(t.min()), float(t.max()))
+
+
+def straight_segments(
+    segments: np.ndarray,
+    centreline: np.ndarray,
+    *,
+    strip_px: float = 4.0,
+    max_sagitta_px: float = 1.2,
+    min_support: float = 0.5,
+    extend_px: float = 1.2,
+) -> np.ndarray:
+    """Keep the segments whose supporting centre-line points lie on a straight line,
+    refitted to those points.
+
+    A Hough segment can be a chord of a curve.  The centre-line points within
+    ``strip_px`` of a segment (and within its extent) are fitted with a parabola of
+    their offset against the position along the segment; the segment is kept when the
+    parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
+    and the points cover at least ``min_support`` of its length (3 px bins).
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]``.
+    centreline : ndarray
+        ``float[k, 2]`` centre-line points of the strokes.
+
+    A kept segment is moved onto the least-squares line through its inlier points
+    (its ends are the projections of its old ends onto that line), then extended along
+    that line while centre-line points within ``extend_px`` of it continue it (steps of
+    at most 3 px): Hough segments often stop short of a stroke's end.
+
+    Returns
+    -------
+    ndarray
+        The kept segments, refitted, ``float64[m, 4]``.
+    """
+    segs = np.array(segments, dtype=np.float64).reshape(-1, 4)
+    pts = np.asarray(centreline, dtype=np.float64).reshape(-1, 2)
+    keep = np.zeros(len(segs), dtype=bool)
+    for i, (x1, y1, x2, y2) in enumerate(segs):
+        d = np.array([x2 - x1, y2 - y1])
+        length = float(np.hypot(*d))
+        if length < 1:
+            continue
+        u = d / length
+        rel = pts - (x1, y1)
+        t = rel @ u
+        off = rel @ np.array([-u[1], u[0]])
+        margin = min(1.5 * strip_px, 0.2 * length)  # other strokes meet at the ends
+        sel = (np.abs(off) <= strip_px) & (t >= margin) & (t <= length - margin)
+        t, off = t[sel], off[sel]
+        if len(t) < 5:
+            continue
+        covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
+        if covered < min_support * length:
+            continue
+        tn = t / length - 0.5
+        for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
+            c2, c1, c0 = _polyfit(tn, off, 2)
+            res = off - ((c2 * tn + c1) * tn + c0)
+            good = np.abs(res) <= 1.5
+            if good.sum() < 5 or good.all():
+                break
+            tn, off = tn[good], off[good]
+        if abs(c2) / 4.0 > max_sagitta_px:
+            continue
+        keep[i] = True
+        # straight refit: offset = k1 * tn + k0 along the old segment
+        k1, k0 = _polyfit(tn, off, 1)
+        n = np.array([-u[1], u[0]])
+        p1 = np.array([x1, y1]) + n * (k0 - 0.5 * k1)
+        p2 = np.array([x2, y2]) + n * (k0 + 0.5 * k1)
+        segs[i] = _extend(p1, p2, pts, tol=extend_px, gap=3.0)
+    return segs[keep]
+
+
+def _extend(p1: np.ndarray, p2: np.ndarray, pts: np.ndarray, *, tol: float, gap: float):
+    """Grow a segment along its line while centre-line points continue it.
+
+    Points within ``tol`` of the infinite line count; an end moves outwards to the
+    farthest point reachable in steps of at most ``gap`` pixels.
+    """
+    d = p2 - p1
+    length = float(np.hypot(*d))
+    if tol <= 0 or length == 0:
+        return (*p1, *p2)
+    u = d / length
+    rel = pts - p1
+    on = np.abs(rel @ np.array([-u[1], u[0]])) <= tol
+    t = np.sort(rel[on] @ u)
+    hi, lo = length, 0.0
+    for v in t[t > length]:
+        if v - hi > gap:
+            break
+        hi = v
+    for v in t[t < 0][::-1]:
+        if lo - v > gap:
+            break
+        lo = v
+    a, b = p1 + lo * u, p1 + hi * u
+    return (*a, *b)
+
+
+def _polyfit(x: np.ndarray, y: np.ndarray, degree: int) -> np.ndarray:
+    """Least-squares polynomial coefficients, highest power first (normal equations)."""
+    powers = np.vander(x, degree + 1)
+    gram = powers.T @ powers
+    try:
+        return np.linalg.solve(gram, powers.T @ y)
+    except np.linalg.LinAlgError:
+        return np.zeros(degree + 1)
