@@ -1,0 +1,215 @@
+"""``hmlv.detect``: the whole system on one image (thesis Fig. 3.1).
+
+Image -> layer 0 (strict preset) -> layers 1..N -> decision -> active vision
+(relaxed preset on regions of interest, merged evidence, layers 1..N again, at
+most ``av_rounds`` times) -> final MAP over labels -> detections.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hmlv.errors import ConfigError, did_you_mean
+from hmlv.hierarchy.active import look_harder, reachable_labels, unexplained_parts
+from hmlv.hierarchy.decision import Detection, Priors, final_map, plan_active_vision
+from hmlv.hierarchy.layermodel import LoadedModel, load_model
+from hmlv.hierarchy.runner import HierarchyResult, RunOptions, run_hierarchy
+
+__all__ = ["DetectOptions", "ImageResult", "detect", "check_priors", "DEFAULT_MODEL"]
+
+#: the bundled model used when none is given
+DEFAULT_MODEL = "synthetic"
+
+
+@dataclass(frozen=True)
+class DetectOptions:
+    """Settings of :func:`detect`.
+
+    Parameters
+    ----------
+    active_vision : bool
+        Look harder at regions of interest after the first pass.
+    av_rounds : int
+        Largest number of active-vision rounds (thesis: 1).
+    method : {"bp", "mcsat"}
+        Inference algorithm of the layers.
+    seed : int
+        Random seed (MC-SAT).
+    priors : Priors
+        Prior on category and quadrant (uniform by default).
+    keep_layers : str or Path, optional
+        Directory to write every layer's ``.mln`` / ``.db`` to.
+    preset : str, optional
+        Vision preset (default: the manifest's).
+    """
+
+    active_vision: bool = True
+    av_rounds: int = 1
+    method: str = "bp"
+    seed: int = 1
+    priors: Priors = field(default_factory=Priors)
+    keep_layers: str | Path | None = None
+    preset: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.av_rounds < 0:
+            raise ConfigError(f"av_rounds must be >= 0, not {self.av_rounds}")
+        if self.method not in ("bp", "mcsat"):
+            raise ConfigError(f"inference must be 'bp' or 'mcsat', not '{self.method}'")
+
+
+@dataclass(frozen=True)
+class ImageResult:
+    """Detections of one image, with what led to them.
+
+    Attributes
+    ----------
+    image : str
+        The image's name as given.
+    size : (int, int)
+        Width and height.
+    detections : list of Detection
+    passes : list of HierarchyResult
+        One per pass through the layers (the first, then one per active-vision round).
+    rois : list of list of (x, y, w, h)
+        The regions looked at in each active-vision round.
+    layer0 : Layer0
+        The final (merged) layer-0 evidence.
+    timings : dict
+        Seconds per stage: ``layer0``, ``layers``, ``decision``, ``active_vision``, and
+        per layer ``layerN.routines`` / ``layerN.inference`` / ``layerN.interface``.
+    """
+
+    image: str
+    size: tuple[int, int]
+    detections: list[Detection]
+    passes: list[HierarchyResult]
+    rois: list[list[tuple[int, int, int, int]]]
+    layer0: object
+    timings: dict
+
+    def to_json(self) -> dict:
+        """``{"image": ..., "detections": [...]}`` as in the ``hmlv detect`` schema."""
+        return {"image": self.image, "detections": [d.to_json() for d in self.detections]}
+
+    def parts_by_name(self) -> dict:
+        """Every part of the last pass and every layer-0 primitive, by constant name."""
+        out = {}
+        if self.passes:
+            out.update({p.name: p for p in self.passes[-1].parts})
+        return out
+
+
+def _add(timings: dict, key: str, value: float) -> None:
+    timings[key] = timings.get(key, 0.0) + value
+
+
+def _record(timings: dict, result: HierarchyResult) -> None:
+    for report in result.layers:
+        for stage, sec in report.timings.items():
+            _add(timings, f"{report.layer}.{stage}", sec)
+            _add(timings, "layers", sec)
+
+
+def check_priors(manifest, priors: Priors) -> None:
+    """Raise :class:`ConfigError` for a prior class the model does not have."""
+    labels = [o.label for o in manifest.objects]
+    for label in priors.classes:
+        if label not in labels:
+            raise ConfigError(f"prior class '{label}' is not a class of model '{manifest.name}'"
+                              f"{did_you_mean(label, labels)}; its classes: {', '.join(labels)}")
+
+
+def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
+           options: DetectOptions | None = None, **kwargs) -> ImageResult:
+    """Detect the objects of one image with a hierarchical MLN model.
+
+    Parameters
+    ----------
+    image : str, path-like or ndarray
+        An image file, or a ``uint8`` array.
+    model : str, path-like or LoadedModel
+        A model directory (``mln_files/synthetic``) or a bundled model's name.
+    options : DetectOptions, optional
+        Settings; or give its fields as keywords (``active_vision=False``).
+
+    Returns
+    -------
+    ImageResult
+
+    Raises
+    ------
+    ImageReadError
+        The image cannot be read.
+    ModelError
+        The model directory, its manifest or a layer file is malformed.
+
+    Examples
+    --------
+    >>> result = hmlv.detect("examples/synthetic/square.png")  # doctest: +SKIP
+    >>> [(d.label, d.bbox) for d in result.detections]  # doctest: +SKIP
+    [('square', (100.0, 100.0, 200.0, 200.0))]
+    """
+    from hmlv.vision.io import load_image
+    from hmlv.vision.presets import load_preset
+
+    if options is None:
+        options = DetectOptions(**kwargs)
+    elif kwargs:
+        raise ConfigError("give either options=DetectOptions(...) or keywords, not both")
+    loaded = model if isinstance(model, LoadedModel) else load_model(model)
+    manifest = loaded.manifest
+    check_priors(manifest, options.priors)
+    preset_name = options.preset or manifest.preset
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    pixels = load_image(image)
+    name = "<array>" if isinstance(image, np.ndarray) else os.fspath(image)
+    preset = load_preset(preset_name, relaxed=False)
+    from hmlv.vision.extract import extract_layer0
+
+    layer0 = extract_layer0(pixels, preset, image_name=name)
+    size = tuple(int(v) for v in layer0.size)
+    _add(timings, "layer0", time.perf_counter() - t0)
+    stem = Path(name).stem + "-" if name != "<array>" else ""
+    keep = Path(options.keep_layers) if options.keep_layers is not None else None
+
+    def one_pass(evidence, index: int) -> HierarchyResult:
+        run = RunOptions(method=options.method, seed=options.seed, keep_layers=keep,
+                         stem=f"{stem}pass{index}-")
+        result = run_hierarchy(loaded, evidence, preset.tolerances, run)
+        _record(timings, result)
+        return result
+
+    passes = [one_pass(layer0, 0)]
+    t1 = time.perf_counter()
+    detections = final_map(passes[-1].candidates, manifest.region_iou)
+    _add(timings, "decision", time.perf_counter() - t1)
+    reach = reachable_labels(manifest)
+    rounds: list[list[tuple[int, int, int, int]]] = []
+    for _ in range(options.av_rounds if options.active_vision else 0):
+        t2 = time.perf_counter()
+        loose = unexplained_parts(passes[-1].parts, detections)
+        rois = plan_active_vision(loose, detections, options.priors, size, manifest.roi_margin,
+                                  manifest.roi_min, lambda p: reach.get(p.kind, set()))
+        _add(timings, "decision", time.perf_counter() - t2)
+        if not rois:
+            break
+        t3 = time.perf_counter()
+        merged = look_harder(pixels, layer0, preset_name, rois, preset.tolerances)
+        _add(timings, "active_vision", time.perf_counter() - t3)
+        rounds.append(rois)
+        if len(merged.constants) == len(layer0.constants):
+            break
+        layer0 = merged
+        passes.append(one_pass(layer0, len(passes)))
+        t4 = time.perf_counter()
+        detections = final_map(passes[-1].candidates, manifest.region_iou)
+        _add(timings, "decision", time.perf_counter() - t4)
+    timings["total"] = time.perf_counter() - t0
+    return ImageResult(name, size, detections, passes, rounds, layer0, timings)

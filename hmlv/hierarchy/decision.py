@@ -1,0 +1,234 @@
+"""Decision making (thesis §3.3.3) and the final decision over labels (§4.1.3).
+
+* :class:`Priors` holds the prior knowledge on category and quadrant.
+* :func:`final_map` turns the thresholded object atoms into detections: a
+  candidate whose support is part of another candidate's support is explained
+  by that whole object and dropped; candidates whose boxes overlap (IoU at
+  least ``region_iou``) compete for the same region and only the most probable
+  label survives (a MAP estimate over the labels of that region).
+* :func:`plan_active_vision` decides where to look harder.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from hmlv.errors import ConfigError
+from hmlv.hierarchy.parts import iou
+
+__all__ = ["Detection", "Priors", "QUADRANTS", "parse_quadrant_prior", "final_map",
+           "quadrant_box", "quadrant_of", "plan_active_vision", "expand_box", "merge_boxes"]
+
+QUADRANTS = ("tl", "tr", "bl", "br")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected object: label, box ``(x, y, w, h)`` in full-image pixels, probability,
+    the constants of the atom that detected it (``parts``) and the layer-0 constants under it."""
+
+    label: str
+    bbox: tuple[float, float, float, float]
+    probability: float
+    parts: tuple[str, ...]
+    primitives: frozenset = field(default_factory=frozenset)
+    atom: str = ""
+
+    def to_json(self) -> dict:
+        """The detection in the ``hmlv detect`` JSON schema."""
+        return {"label": self.label,
+                "bbox": [int(round(v)) for v in self.bbox],
+                "probability": round(float(self.probability), 6),
+                "parts": list(self.parts)}
+
+
+@dataclass(frozen=True)
+class Priors:
+    """Prior knowledge (§3.3.3): categories to look for and quadrant probabilities.
+
+    ``classes`` empty and ``quadrants`` empty mean the uniform prior.  Quadrant
+    probabilities are given for ``tl``, ``tr``, ``bl``, ``br``; missing ones share
+    what is left equally.
+    """
+
+    classes: tuple[str, ...] = ()
+    quadrants: dict = field(default_factory=dict)
+
+    @property
+    def uniform(self) -> bool:
+        return not self.classes and not self.quadrants
+
+    def quadrant_probabilities(self) -> dict[str, float]:
+        """All four quadrant probabilities (uniform 0.25 by default)."""
+        if not self.quadrants:
+            return {q: 0.25 for q in QUADRANTS}
+        given = {q: float(p) for q, p in self.quadrants.items()}
+        rest = [q for q in QUADRANTS if q not in given]
+        left = max(0.0, 1.0 - sum(given.values()))
+        for q in rest:
+            given[q] = left / len(rest)
+        return given
+
+    def favoured_quadrants(self) -> list[str]:
+        """Quadrants whose probability exceeds the uniform 0.25 (empty when uniform)."""
+        if not self.quadrants:
+            return []
+        probs = self.quadrant_probabilities()
+        return [q for q in QUADRANTS if probs[q] > 0.25 + 1e-12]
+
+
+def parse_quadrant_prior(text: str) -> dict[str, float]:
+    """Parse ``"tl=0.7,br=0.1"`` into ``{"tl": 0.7, "br": 0.1}``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown quadrant, a value that is not a probability, or a sum above 1.
+    """
+    out: dict[str, float] = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip().lower()
+        if not sep or key not in QUADRANTS:
+            raise ConfigError(f"bad quadrant prior '{item}': expected q=p with q one of "
+                              f"{', '.join(QUADRANTS)}")
+        try:
+            p = float(value)
+        except ValueError:
+            raise ConfigError(f"bad quadrant prior '{item}': '{value}' is not a number") from None
+        if not 0.0 <= p <= 1.0:
+            raise ConfigError(f"bad quadrant prior '{item}': {p} is not a probability")
+        out[key] = p
+    if sum(out.values()) > 1.0 + 1e-9:
+        raise ConfigError(f"quadrant priors sum to {sum(out.values()):g} > 1")
+    return out
+
+
+def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Detection]:
+    """The final decision: drop explained parts, then MAP over labels per region.
+
+    Parameters
+    ----------
+    candidates : list of Detection
+        Object atoms that passed the interface threshold.
+    region_iou : float
+        Boxes overlapping at least this much compete for the same region.
+
+    Returns
+    -------
+    list of Detection
+        The winners, most probable first.
+    """
+    wholes = []
+    for cand in candidates:
+        explained = any(other is not cand and cand.primitives < other.primitives
+                        for other in candidates)
+        if not explained:
+            wholes.append(cand)
+    order = sorted(wholes, key=lambda d: (-d.probability, -len(d.primitives), d.label, d.parts))
+    kept: list[Detection] = []
+    for cand in order:
+        if all(iou(cand.bbox, k.bbox) < region_iou for k in kept):
+            kept.append(cand)
+    return kept
+
+
+def quadrant_box(quadrant: str, size: tuple[int, int]) -> tuple[int, int, int, int]:
+    """The ``(x, y, w, h)`` box of a quadrant of an image of ``size = (w, h)``."""
+    w, h = size
+    hw, hh = w // 2, h // 2
+    x = 0 if quadrant[1] == "l" else hw
+    y = 0 if quadrant[0] == "t" else hh
+    return (x, y, (hw if x == 0 else w - hw), (hh if y == 0 else h - hh))
+
+
+def quadrant_of(bbox, size: tuple[int, int]) -> str:
+    """The quadrant holding the centre of ``bbox``."""
+    cx = bbox[0] + bbox[2] / 2.0
+    cy = bbox[1] + bbox[3] / 2.0
+    return ("t" if cy < size[1] / 2.0 else "b") + ("l" if cx < size[0] / 2.0 else "r")
+
+
+def expand_box(bbox, margin: float, minimum: float, size: tuple[int, int]
+               ) -> tuple[int, int, int, int]:
+    """Grow a box by ``margin`` times its larger side on every side, to at least
+    ``minimum`` pixels a side, clipped to the image."""
+    x, y, w, h = bbox
+    grow = margin * max(w, h)
+    cx, cy = x + w / 2.0, y + h / 2.0
+    half_w = max(w / 2.0 + grow, minimum / 2.0)
+    half_h = max(h / 2.0 + grow, minimum / 2.0)
+    x0 = max(0, int(cx - half_w))
+    y0 = max(0, int(cy - half_h))
+    x1 = min(size[0], int(cx + half_w + 0.999))
+    y1 = min(size[1], int(cy + half_h + 0.999))
+    return (x0, y0, max(0, x1 - x0), max(0, y1 - y0))
+
+
+def merge_boxes(boxes: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
+    """Replace two overlapping boxes by their union while the union is no larger than the
+    two areas together (so merging never makes layer 0 look at more pixels)."""
+    out = [tuple(b) for b in boxes if b[2] > 0 and b[3] > 0]
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                a, b = out[i], out[j]
+                if (a[0] < b[0] + b[2] and b[0] < a[0] + a[2]
+                        and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]):
+                    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
+                    x1 = max(a[0] + a[2], b[0] + b[2])
+                    y1 = max(a[1] + a[3], b[1] + b[3])
+                    if (x1 - x0) * (y1 - y0) > a[2] * a[3] + b[2] * b[3]:
+                        continue
+                    out[j] = (x0, y0, x1 - x0, y1 - y0)
+                    del out[i]
+                    changed = True
+                    break
+            if changed:
+                break
+    return sorted(out)
+
+
+def plan_active_vision(unexplained: list, detections: list[Detection], priors: Priors,
+                       size: tuple[int, int], margin: float, minimum: float,
+                       leads_to=None) -> list[tuple[int, int, int, int]]:
+    """Regions of interest to look harder at (the two cases of §3.3.3).
+
+    Case 1, parts not explained by a whole object: a box around each part, when
+    the prior allows it (its quadrant is favoured, or no quadrant is; its kind can
+    lead to a prior class, or no class is given).  With the uniform prior every
+    unexplained part is looked at: the uniform prior is read as "any object may be
+    anywhere", which is prior knowledge that objects exist.
+    Case 2, a prior class not yet detected: the favoured quadrants, or the whole
+    image when no quadrant is favoured.
+
+    Parameters
+    ----------
+    unexplained : list of Part
+        Parts propagated by some layer that no detection covers.
+    detections : list of Detection
+        The current final detections.
+    leads_to : callable, optional
+        ``leads_to(part) -> set of labels`` the part's kind can become.
+    """
+    favoured = priors.favoured_quadrants()
+    boxes = []
+    for part in unexplained:
+        box = part.bbox()
+        if favoured and quadrant_of(box, size) not in favoured:
+            continue
+        if priors.classes and leads_to is not None and not (set(priors.classes)
+                                                              & leads_to(part)):
+            continue
+        boxes.append(expand_box(box, margin, minimum, size))
+    found = {d.label for d in detections}
+    if priors.classes and not set(priors.classes) <= found:
+        if favoured:
+            boxes.extend(quadrant_box(q, size) for q in favoured)
+        else:
+            boxes.append((0, 0, size[0], size[1]))
+    elif favoured and not any(quadrant_of(d.bbox, size) in favoured for d in detections):
+        boxes.extend(quadrant_box(q, size) for q in favoured)
+    return merge_boxes(boxes)

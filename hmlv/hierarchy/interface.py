@@ -1,0 +1,113 @@
+"""The interface function between two layers (thesis §3.3.2, eqs. 3.7-3.8).
+
+Two pieces: the thresholding rule that picks which output atoms of layer *i* are
+propagated to layer *i+1*, and the min-max normalisation that turns their
+probabilities into the weights of soft evidence (weighted ground unit clauses).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hmlv.errors import ConfigError
+
+__all__ = ["InterfaceRule", "threshold_value", "select", "probability_to_weight"]
+
+
+@dataclass(frozen=True)
+class InterfaceRule:
+    """Parameters of the thresholding function (a manifest's ``interface`` entry).
+
+    Parameters
+    ----------
+    factor : float
+        The 0.75 of eq. 3.8: ``thresh = factor * (max p - mean p)``.
+    min_probability : float
+        The 0.5 of eq. 3.7.  Read as a floor on the atom's own probability
+        (``p >= min_probability``), see ``mln_files/README.md``.
+    scope : {"predicate", "layer"}
+        Over which outputs max and mean are taken: each query predicate on its
+        own (default) or all outputs of the layer together.
+    max_parts : int or None
+        hmlv's guard against combinatorial growth: at most this many atoms of one
+        query predicate are propagated per layer, the most probable first (ties in
+        candidate order).  ``None``: no limit (the thesis's rule alone).
+    """
+
+    factor: float = 0.75
+    min_probability: float = 0.5
+    scope: str = "predicate"
+    max_parts: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.scope not in ("predicate", "layer"):
+            raise ConfigError(f"interface scope must be 'predicate' or 'layer', not '{self.scope}'")
+        if not 0.0 <= self.min_probability <= 1.0:
+            raise ConfigError(f"interface min_probability must lie in [0, 1], "
+                              f"not {self.min_probability}")
+        if self.max_parts is not None and self.max_parts < 1:
+            raise ConfigError(f"interface max_parts must be >= 1, not {self.max_parts}")
+        if self.factor < 0:
+            raise ConfigError(f"interface factor must be >= 0, not {self.factor}")
+
+
+def threshold_value(probabilities: np.ndarray, factor: float = 0.75) -> float:
+    """``factor * (max p - mean p)`` (eq. 3.8); 0 for an empty array.
+
+    Examples
+    --------
+    >>> threshold_value(np.array([0.9, 0.5, 0.1]))
+    0.3
+    """
+    p = np.asarray(probabilities, dtype=np.float64)
+    if p.size == 0:
+        return 0.0
+    return float(round(factor * (p.max() - p.mean()), 12))
+
+
+def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | None = None
+           ) -> np.ndarray:
+    """Boolean mask of the outputs the interface function propagates (eq. 3.7).
+
+    An output is kept when ``p >= thresh`` and ``p >= rule.min_probability``,
+    ``thresh`` being computed over the output's group (``groups`` holds one
+    label per output, e.g. its predicate; ``None`` or ``scope="layer"``: one
+    group).
+    """
+    p = np.asarray(probabilities, dtype=np.float64)
+    keep = np.zeros(p.shape, dtype=bool)
+    if p.size == 0:
+        return keep
+    if groups is None or rule.scope == "layer":
+        labels = np.zeros(p.shape, dtype=np.int64)
+    else:
+        _, labels = np.unique(np.asarray(groups), return_inverse=True)
+    for g in np.unique(labels):
+        members = labels == g
+        thresh = threshold_value(p[members], rule.factor)
+        keep[members] = (p[members] >= thresh) & (p[members] >= rule.min_probability)
+        if rule.max_parts is not None:
+            kept = np.flatnonzero(keep & members)
+            if len(kept) > rule.max_parts:
+                order = kept[np.argsort(-p[kept], kind="stable")]
+                keep[order[rule.max_parts:]] = False
+    return keep
+
+
+def probability_to_weight(probabilities, bound: float = 16.0) -> np.ndarray:
+    """Min-max normalisation of probabilities in [0, 1] to weights in [-bound, bound].
+
+    ``w = -bound + 2 * bound * p``: probability 0 gives ``-bound``, 0.5 gives 0
+    and 1 gives ``bound`` (the thesis's w = 16 stands for sure evidence).
+
+    Examples
+    --------
+    >>> probability_to_weight([0.0, 0.5, 0.75, 1.0]).tolist()
+    [-16.0, 0.0, 8.0, 16.0]
+    """
+    p = np.asarray(probabilities, dtype=np.float64)
+    if np.any((p < 0) | (p > 1)) or np.any(np.isnan(p)):
+        raise ConfigError("probabilities must lie in [0, 1] to be normalised to weights")
+    return -bound + 2.0 * bound * p

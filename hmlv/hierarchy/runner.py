@@ -1,0 +1,168 @@
+"""The multi-layer inference of the thesis (§3.2.2, Fig. 3.1): layer 1 ... layer N.
+
+For each layer: build the layer's problem from the parts propagated so far
+(:mod:`hmlv.hierarchy.problem`), run inference in-process
+(:mod:`hmlv.hierarchy.engine`), apply the interface function
+(:mod:`hmlv.hierarchy.interface`) and type-cast the kept atoms into new parts
+for the next layers.  A part is identified by its kind and the set of layer-0
+primitives under it: a kept atom over the same primitives as an earlier one of
+the same kind (``cornerpair(C2,C1)`` after ``cornerpair(C1,C2)``, the two atoms
+of one square) adds no new constant.  Object atoms that pass the threshold
+become candidate detections for the final decision.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hmlv.errors import ConfigError
+from hmlv.hierarchy.decision import Detection
+from hmlv.hierarchy.engine import solve
+from hmlv.hierarchy.interface import select
+from hmlv.hierarchy.layerfiles import write_layer_files
+from hmlv.hierarchy.layermodel import LoadedModel
+from hmlv.hierarchy.parts import Part, UnionGeometry, bbox_of, compose_geometry
+from hmlv.hierarchy.problem import LayerProblem, build_problem
+from hmlv.hierarchy.routines import RoutineEvaluator
+
+__all__ = ["RunOptions", "LayerReport", "HierarchyResult", "run_hierarchy", "primitive_parts"]
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Settings of one pass through the layers.
+
+    Parameters
+    ----------
+    method : {"bp", "mcsat"}
+        Inference algorithm of every layer.
+    seed : int
+        Seed of the random generator (MC-SAT).
+    keep_layers : Path, optional
+        Write every layer's ``.mln`` and ``.db`` here.
+    stem : str
+        File-name prefix of the kept layers (e.g. the image stem and pass).
+    """
+
+    method: str = "bp"
+    seed: int = 1
+    keep_layers: Path | None = None
+    stem: str = ""
+
+    def __post_init__(self) -> None:
+        if self.method not in ("bp", "mcsat"):
+            raise ConfigError(f"inference method must be 'bp' or 'mcsat', not '{self.method}'")
+
+
+@dataclass(frozen=True)
+class LayerReport:
+    """What one layer did: sizes, marginals of its query atoms, kept atoms, seconds per stage."""
+
+    layer: str
+    n_constants: int
+    n_candidates: int
+    marginals: dict[str, float]
+    kept: tuple[str, ...]
+    timings: dict[str, float]
+
+
+@dataclass(frozen=True)
+class HierarchyResult:
+    """One pass: candidate detections, propagated parts, and a report per layer."""
+
+    candidates: list[Detection]
+    parts: list[Part]
+    layers: list[LayerReport]
+    problems: list[LayerProblem] = field(default_factory=list)
+
+
+def primitive_parts(model: LoadedModel, layer0) -> dict[str, list[Part]]:
+    """Layer-0 constants as parts, by primitive kind of the manifest."""
+    out: dict[str, list[Part]] = {}
+    for kind in model.manifest.kinds.values():
+        if kind.primitive:
+            out[kind.name] = [Part(name, kind.name, geom, 1.0, (), frozenset([name]))
+                              for name, geom in layer0.constants.items()
+                              if geom.kind == kind.layer0]
+    return out
+
+
+def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = RunOptions()
+                  ) -> HierarchyResult:
+    """Run every layer of ``model`` on layer-0 evidence ``layer0`` (a vision ``Layer0``).
+
+    Parameters
+    ----------
+    model : LoadedModel
+    layer0 : hmlv.vision.evidence.Layer0
+    tolerances : hmlv.vision.routines.tolerances.Tolerances
+        Tolerances of the visual routines.
+    options : RunOptions
+    """
+    manifest = model.manifest
+    rng = np.random.default_rng(options.seed)
+    evaluator = RoutineEvaluator(tolerances)
+    parts_by_kind = primitive_parts(model, layer0)
+    counters: dict[str, int] = {}
+    propagated: list[Part] = []
+    candidates: list[Detection] = []
+    reports: list[LayerReport] = []
+    problems: list[LayerProblem] = []
+    seen: set[tuple[str, frozenset]] = set()
+    for layer in model.layers:
+        spec = layer.spec
+        t0 = time.perf_counter()
+        problem = build_problem(manifest, spec, layer.info, parts_by_kind, evaluator)
+        t1 = time.perf_counter()
+        marginals = solve(layer, problem, options.method, rng) if problem.n_candidates else {}
+        t2 = time.perf_counter()
+        if options.keep_layers is not None:
+            stem = f"{options.stem}{spec.name}" if options.stem else spec.name
+            write_layer_files(Path(options.keep_layers), stem, problem, layer.text, marginals)
+        atoms = [(pred, args) for pred, tuples in problem.candidates.items() for args in tuples]
+        probs = np.array([marginals.get(_text(pred, args), 0.0) for pred, args in atoms])
+        groups = np.array([a[0] for a in atoms], dtype=object) if atoms else None
+        keep = select(probs, spec.interface or manifest.interface, groups)
+        kept_names = []
+        outputs = {o.predicate: o for o in spec.outputs}
+        # most probable first, so that a duplicate keeps the best atom's probability
+        order = sorted(range(len(atoms)), key=lambda i: -probs[i])
+        for i in order:
+            (pred, args), p = atoms[i], probs[i]
+            if not keep[i]:
+                continue
+            kept_names.append(_text(pred, args))
+            children = [problem.parts[a] for a in args]
+            prims = frozenset().union(*(c.primitives for c in children))
+            out = outputs[pred]
+            if out.cast and (out.cast, prims) in seen:
+                continue  # the same part again (e.g. the pair in the other order)
+            if out.cast:
+                seen.add((out.cast, prims))
+                kind = manifest.kinds[out.cast]
+                counters[kind.name] = counters.get(kind.name, 0) + 1
+                geom = compose_geometry(kind.geometry, [c.geometry for c in children])
+                part = Part(f"{kind.prefix}{counters[kind.name]}", kind.name, geom, float(p),
+                            tuple(args), prims, pred, spec.index)
+                parts_by_kind.setdefault(kind.name, []).append(part)
+                propagated.append(part)
+            obj = manifest.object_of(pred)
+            if obj is not None:
+                box = bbox_of(UnionGeometry(tuple(c.geometry for c in children)))
+                candidates.append(Detection(obj.label, box, float(p), tuple(args), prims,
+                                            _text(pred, args)))
+        t3 = time.perf_counter()
+        reports.append(LayerReport(spec.name, sum(len(v) for v in problem.constants.values()),
+                                   problem.n_candidates, marginals, tuple(kept_names),
+                                   {"routines": t1 - t0, "inference": t2 - t1,
+                                    "interface": t3 - t2}))
+        problems.append(problem)
+    return HierarchyResult(candidates, propagated, reports, problems)
+
+
+def _text(pred: str, args) -> str:
+    return f"{pred}({','.join(args)})"

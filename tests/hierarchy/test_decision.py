@@ -1,0 +1,119 @@
+"""Final decision (MAP over labels of one region), priors and active-vision planning."""
+
+from __future__ import annotations
+
+import pytest
+
+from hmlv.errors import ConfigError
+from hmlv.hierarchy.decision import (
+    Detection,
+    Priors,
+    expand_box,
+    final_map,
+    merge_boxes,
+    parse_quadrant_prior,
+    plan_active_vision,
+    quadrant_box,
+    quadrant_of,
+)
+from hmlv.hierarchy.parts import Part, iou
+from hmlv.vision.geometry import Line
+
+
+def det(label, box, p, prims):
+    return Detection(label, box, p, tuple(sorted(prims)), frozenset(prims))
+
+
+def test_iou():
+    assert iou((0, 0, 10, 10), (0, 0, 10, 10)) == 1.0
+    assert iou((0, 0, 10, 10), (5, 5, 10, 10)) == pytest.approx(25 / 175)
+    assert iou((0, 0, 10, 10), (20, 20, 5, 5)) == 0.0
+
+
+def test_overlapping_labels_compete_and_the_most_probable_wins():
+    tri = det("triangle", (10, 10, 100, 90), 0.71, {"L1", "L2", "L3"})
+    cone = det("cone", (10, 10, 100, 100), 0.64, {"L1", "L2", "S1"})
+    far = det("square", (300, 300, 50, 50), 0.55, {"L7", "L8", "L9", "L10"})
+    out = final_map([cone, far, tri])
+    assert [d.label for d in out] == ["triangle", "square"]
+
+
+def test_whole_object_explains_its_parts_even_when_less_probable():
+    body = det("square", (0, 0, 100, 100), 0.80, {"L1", "L2", "L3", "L4"})
+    front = det("square", (100, 0, 60, 100), 0.79, {"L5", "L6", "L7", "L8"})
+    train = det("train", (0, -60, 160, 200), 0.52, {f"L{i}" for i in range(1, 13)} | {"S1"})
+    out = final_map([body, front, train])
+    assert [d.label for d in out] == ["train"]
+
+
+def test_duplicate_atoms_of_one_square_give_one_detection():
+    a = det("square", (50, 50, 100, 100), 0.74, {"L1", "L2", "L3", "L4"})
+    b = det("square", (51, 50, 99, 101), 0.74, {"L1", "L2", "L3", "L4"})
+    assert len(final_map([a, b])) == 1
+
+
+def test_region_iou_parameter():
+    a = det("square", (0, 0, 100, 100), 0.9, {"L1"})
+    b = det("triangle", (40, 0, 100, 100), 0.8, {"L2"})   # IoU 60/140 = 0.43
+    assert len(final_map([a, b], region_iou=0.5)) == 2
+    assert len(final_map([a, b], region_iou=0.4)) == 1
+
+
+def test_quadrant_prior_parsing():
+    assert parse_quadrant_prior("tl=0.7, br=0.1") == {"tl": 0.7, "br": 0.1}
+    probs = Priors(quadrants={"tl": 0.7, "br": 0.1}).quadrant_probabilities()
+    assert probs["tr"] == pytest.approx(0.1) and probs["bl"] == pytest.approx(0.1)
+    assert Priors(quadrants={"tl": 0.7}).favoured_quadrants() == ["tl"]
+    for bad in ("xx=0.5", "tl", "tl=abc", "tl=1.5", "tl=0.7,tr=0.6"):
+        with pytest.raises(ConfigError):
+            parse_quadrant_prior(bad)
+
+
+def test_quadrants():
+    assert quadrant_box("br", (640, 480)) == (320, 240, 320, 240)
+    assert quadrant_of((500, 10, 20, 20), (640, 480)) == "tr"
+
+
+def test_expand_and_merge_boxes():
+    assert expand_box((100, 100, 40, 20), 0.5, 10, (640, 480)) == (80, 80, 80, 60)
+    assert expand_box((0, 0, 10, 10), 0.0, 48, (640, 480)) == (0, 0, 29, 29)
+    # a union larger than both areas together stays two boxes
+    assert merge_boxes([(0, 0, 10, 10), (5, 5, 10, 10)]) == [(0, 0, 10, 10), (5, 5, 10, 10)]
+    assert merge_boxes([(0, 0, 10, 10), (2, 1, 10, 10), (50, 50, 5, 5)]) == [
+        (0, 0, 12, 11), (50, 50, 5, 5)]
+
+
+def _part(name, x, y):
+    return Part(name, "lstruct", Line((x, y), (x + 40, y)), 0.7, (), frozenset([name]))
+
+
+def test_active_vision_plans():
+    size = (640, 480)
+    loose = [_part("LS1", 100, 100), _part("LS2", 500, 400)]
+    # uniform prior: look around every unexplained part
+    rois = plan_active_vision(loose, [], Priors(), size, 0.5, 48)
+    assert len(rois) == 2
+    # quadrant prior: only the part in the favoured quadrant
+    rois = plan_active_vision(loose, [], Priors(quadrants={"tl": 0.7}), size, 0.5, 48)
+    assert len(rois) == 1 and rois[0][0] < 320 and rois[0][1] < 240
+    # class prior not yet found, no quadrant: the whole image
+    rois = plan_active_vision([], [], Priors(classes=("cube",)), size, 0.5, 48)
+    assert rois == [(0, 0, 640, 480)]
+    # class prior already found and nothing unexplained: no active vision
+    found = [det("cube", (0, 0, 50, 50), 0.9, {"L1"})]
+    assert plan_active_vision([], found, Priors(classes=("cube",)), size, 0.5, 48) == []
+    # a class prior filters parts that cannot become that class
+    rois = plan_active_vision(loose, [], Priors(classes=("cube",)), size, 0.5, 48,
+                              leads_to=lambda p: {"square"})
+    assert rois == [(0, 0, 640, 480)]
+
+
+def test_unknown_prior_class_is_a_config_error():
+    from click.testing import CliRunner
+
+    from hmlv.cli import main
+
+    result = CliRunner().invoke(main, ["detect", "x.png", "--prior-class", "cubes",
+                                       "--model", "icub"])
+    assert result.exit_code == 2
+    assert "prior class 'cubes'" in result.output and "did you mean 'cube'" in result.output
