@@ -141,8 +141,11 @@ def learnwts_command(ctx):
     Methods: -g (pseudo-likelihood, L-BFGS-B), -d with -dCG (default), -dNewton or
     -dVP.  Alchemy's flags of spec f.1 by their exact names (-dNumIter, -priorStdDev,
     -noPrior, -noAddUnitClauses, -multipleDatabases, -gMaxIter, -maxSteps, -seed, ...).
-    Also: --exact (exact expectations instead of MC-SAT), --quiet (no progress).
+    Also: --exact (exact expectations instead of MC-SAT), --vp-mcsat (voted perceptron
+    on MC-SAT counts, as Alchemy's -dVP, instead of MAP counts), --quiet (no progress).
     """
+    # learning makes many tiny matrix products: threaded BLAS only contends (before numpy loads)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from hmlv.infer.options import parse_alchemy_args
     from hmlv.learn.api import LEARNWTS_FLAGS, run_learnwts_command
 
@@ -352,9 +355,11 @@ def evaluate_command(truth_path, detections_path, threshold, as_json):
 @click.option("--results", "results_path", type=click.Path(dir_okay=False),
               default="docs/results.md", show_default=True,
               help="With NAME 'all': the markdown report to write.")
+@click.option("--time-limit", type=float, default=None,
+              help="Seconds an image may take before it is given up [default: 60, quick 15].")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @handle_errors
-def experiment_command(name, out_dir, quick, seed, results_path, quiet):
+def experiment_command(name, out_dir, quick, seed, results_path, time_limit, quiet):
     """Reproduce a thesis experiment (noise, incompleteness, views, timing, texture,
     weights) or 'all' of them, beside the thesis's published numbers."""
     from tqdm import tqdm
@@ -370,7 +375,8 @@ def experiment_command(name, out_dir, quick, seed, results_path, quiet):
         bar.n = done
         bar.refresh()
 
-    options = ExperimentOptions(out_dir, quick=quick, seed=seed, progress=progress)
+    options = ExperimentOptions(out_dir, quick=quick, seed=seed, progress=progress,
+                                time_limit=time_limit)
     try:
         if name == "all":
             results, failures = run_all(options, results_path,

@@ -1,0 +1,255 @@
+"""numba kernels for the inference inside discriminative learning.
+
+* :func:`mcsat_counts`: MC-SAT (Poon & Domingos 2006).  Each step keeps every
+  satisfied clause of positive weight with probability ``1 - exp(-w)`` (every
+  unsatisfied clause of negative weight with ``1 - exp(w)``; hard clauses
+  always), then moves through the states that respect the kept clauses with
+  single-variable flips accepted only when every kept clause still holds (a
+  symmetric proposal restricted to the slice, so the uniform distribution on
+  the slice is left invariant).  Returns the per-parameter counts of every
+  sample, for the gradient and the Hessian-vector products.
+* :func:`maxwalksat`: MaxWalkSAT (Kautz et al. 1997) for the MAP state voted
+  perceptron follows.
+
+Clauses are CSR (``lit_ptr``, ``lits`` with ``lit = 2*var + negated``);
+``occ_ptr``/``occ`` list the clauses of each literal.  Randomness comes only
+from the ``numpy.random.Generator`` passed in.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["mcsat_counts", "maxwalksat"]
+
+
+@numba.njit(cache=True)
+def _true_counts(state, lit_ptr, lits, n_clauses):
+    ntrue = np.zeros(n_clauses, dtype=np.int32)
+    for c in range(n_clauses):
+        k = 0
+        for j in range(lit_ptr[c], lit_ptr[c + 1]):
+            lit = lits[j]
+            if state[lit >> 1] != (lit & 1):
+                k += 1
+        ntrue[c] = k
+    return ntrue
+
+
+@numba.njit(cache=True)
+def _restart(rng, state, lit_ptr, lits, occ_ptr, occ, selected, walk_steps, noise):
+    """SampleSAT-style jump: WalkSAT from a random state to a solution of the kept clauses.
+
+    Returns True (and overwrites ``state``) when a solution was found.
+    """
+    n_clauses = lit_ptr.shape[0] - 1
+    goal = np.zeros(n_clauses)
+    no_hard = np.zeros(n_clauses, dtype=np.bool_)
+    for c in range(n_clauses):
+        if selected[c] == 1:
+            goal[c] = 1.0
+        elif selected[c] == 2:
+            goal[c] = -1.0
+    trial = np.empty_like(state)
+    for v in range(state.shape[0]):
+        trial[v] = 1 if rng.random() < 0.5 else 0
+    for c in range(n_clauses):   # kept unit clauses fix their atom (SampleSAT's propagation)
+        if selected[c] != 0 and lit_ptr[c + 1] - lit_ptr[c] == 1:
+            lit = lits[lit_ptr[c]]
+            want_true = selected[c] == 1
+            trial[lit >> 1] = (1 - (lit & 1)) if want_true else (lit & 1)
+    best = maxwalksat(rng, trial, lit_ptr, lits, occ_ptr, occ, goal, no_hard, walk_steps, noise)
+    ntrue = _true_counts(best, lit_ptr, lits, n_clauses)
+    for c in range(n_clauses):
+        if (selected[c] == 1 and ntrue[c] == 0) or (selected[c] == 2 and ntrue[c] > 0):
+            return False
+    state[:] = best
+    return True
+
+
+@numba.njit(cache=True)
+def _apply(v, state, ntrue, occ_ptr, occ):
+    """Flip variable ``v`` and update the true-literal counts (its own inverse)."""
+    t_lit = 2 * v + (1 - state[v])
+    f_lit = t_lit ^ 1
+    for j in range(occ_ptr[t_lit], occ_ptr[t_lit + 1]):
+        ntrue[occ[j]] -= 1
+    for j in range(occ_ptr[f_lit], occ_ptr[f_lit + 1]):
+        ntrue[occ[j]] += 1
+    state[v] = 1 - state[v]
+
+
+@numba.njit(cache=True)
+def _breaks(v, ntrue, occ_ptr, occ, selected):
+    """Whether a kept clause containing ``v`` is violated now."""
+    for lit in range(2 * v, 2 * v + 2):
+        for j in range(occ_ptr[lit], occ_ptr[lit + 1]):
+            c = occ[j]
+            if (selected[c] == 1 and ntrue[c] == 0) or (selected[c] == 2 and ntrue[c] > 0):
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, coef,
+                 n_weights, n_samples, n_burn, sweeps, walk_steps, block_of, block_ptr,
+                 block_vars):
+    """Run MC-SAT from ``state`` (updated in place); return float64[n_samples, n_weights].
+
+    A proposal picks a variable; outside a ``!`` block it flips it, inside one
+    it moves the block's true member to it (a symmetric proposal).  It is
+    accepted when every kept clause still holds.  With ``walk_steps > 0`` (and
+    no blocks) every step first jumps to a WalkSAT solution of the kept clauses
+    from a random start, as SampleSAT does.  ``state`` must respect the blocks.
+    """
+    n_clauses = lit_ptr.shape[0] - 1
+    n_vars = state.shape[0]
+    ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
+    # selected: 0 = free, 1 = keep satisfied, 2 = keep unsatisfied
+    selected = np.zeros(n_clauses, dtype=np.int8)
+    keep_prob = np.empty(n_clauses)
+    for c in range(n_clauses):
+        keep_prob[c] = 1.0 - np.exp(-abs(weight[c]))
+    out = np.zeros((n_samples, n_weights))
+    for step in range(n_burn + n_samples):
+        for c in range(n_clauses):
+            selected[c] = 0
+            if hard[c]:
+                if ntrue[c] > 0:
+                    selected[c] = 1
+            elif weight[c] > 0.0:
+                if ntrue[c] > 0 and rng.random() < keep_prob[c]:
+                    selected[c] = 1
+            elif weight[c] < 0.0:
+                if ntrue[c] == 0 and rng.random() < keep_prob[c]:
+                    selected[c] = 2
+        if walk_steps > 0 and block_vars.shape[0] == 0:
+            if _restart(rng, state, lit_ptr, lits, occ_ptr, occ, selected, walk_steps, 0.5):
+                ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
+        for _ in range(sweeps * n_vars):
+            v = rng.integers(0, n_vars)
+            b = block_of[v]
+            if b < 0:
+                _apply(v, state, ntrue, occ_ptr, occ)
+                if _breaks(v, ntrue, occ_ptr, occ, selected):
+                    _apply(v, state, ntrue, occ_ptr, occ)
+                continue
+            if state[v] == 1:
+                continue
+            t = -1
+            for j in range(block_ptr[b], block_ptr[b + 1]):
+                if state[block_vars[j]] == 1:
+                    t = block_vars[j]
+            if t < 0:
+                continue
+            _apply(t, state, ntrue, occ_ptr, occ)
+            _apply(v, state, ntrue, occ_ptr, occ)
+            if (_breaks(t, ntrue, occ_ptr, occ, selected)
+                    or _breaks(v, ntrue, occ_ptr, occ, selected)):
+                _apply(v, state, ntrue, occ_ptr, occ)
+                _apply(t, state, ntrue, occ_ptr, occ)
+        if step >= n_burn:
+            s = step - n_burn
+            for c in range(n_clauses):
+                if ntrue[c] > 0 and param[c] >= 0:
+                    out[s, param[c]] += coef[c]
+    return out
+
+
+@numba.njit(cache=True)
+def _cost_of(c, ntrue, weight, hard, hard_weight):
+    if hard[c]:
+        return hard_weight if ntrue[c] == 0 else 0.0
+    if weight[c] > 0.0:
+        return weight[c] if ntrue[c] == 0 else 0.0
+    if weight[c] < 0.0:
+        return -weight[c] if ntrue[c] > 0 else 0.0
+    return 0.0
+
+
+@numba.njit(cache=True)
+def _flip_delta(v, state, ntrue, occ_ptr, occ, weight, hard, hard_weight):
+    t_lit = 2 * v + (1 - state[v])
+    f_lit = t_lit ^ 1
+    delta = 0.0
+    for j in range(occ_ptr[t_lit], occ_ptr[t_lit + 1]):
+        c = occ[j]
+        before = _cost_of(c, ntrue, weight, hard, hard_weight)
+        ntrue[c] -= 1
+        delta += _cost_of(c, ntrue, weight, hard, hard_weight) - before
+    for j in range(occ_ptr[f_lit], occ_ptr[f_lit + 1]):
+        c = occ[j]
+        before = _cost_of(c, ntrue, weight, hard, hard_weight)
+        ntrue[c] += 1
+        delta += _cost_of(c, ntrue, weight, hard, hard_weight) - before
+    for j in range(occ_ptr[t_lit], occ_ptr[t_lit + 1]):
+        ntrue[occ[j]] += 1
+    for j in range(occ_ptr[f_lit], occ_ptr[f_lit + 1]):
+        ntrue[occ[j]] -= 1
+    return delta
+
+
+@numba.njit(cache=True)
+def maxwalksat(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, max_steps, noise):
+    """MaxWalkSAT from ``state``; return the best state found (``state`` is changed)."""
+    n_clauses = lit_ptr.shape[0] - 1
+    ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
+    hard_weight = 10.0
+    for c in range(n_clauses):
+        if not hard[c]:
+            hard_weight += abs(weight[c])
+    bad = np.empty(n_clauses, dtype=np.int64)
+    pos = np.full(n_clauses, -1, dtype=np.int64)
+    n_bad = 0
+    cost = 0.0
+    for c in range(n_clauses):
+        k = _cost_of(c, ntrue, weight, hard, hard_weight)
+        if k > 0.0:
+            bad[n_bad] = c
+            pos[c] = n_bad
+            n_bad += 1
+            cost += k
+    best = state.copy()
+    best_cost = cost
+    for _ in range(max_steps):
+        if n_bad == 0:
+            break
+        c = bad[rng.integers(0, n_bad)]
+        start, stop = lit_ptr[c], lit_ptr[c + 1]
+        if rng.random() < noise:
+            v = lits[start + rng.integers(0, stop - start)] >> 1
+            d = _flip_delta(v, state, ntrue, occ_ptr, occ, weight, hard, hard_weight)
+        else:
+            v = -1
+            d = np.inf
+            for j in range(start, stop):
+                u = lits[j] >> 1
+                du = _flip_delta(u, state, ntrue, occ_ptr, occ, weight, hard, hard_weight)
+                if du < d:
+                    d = du
+                    v = u
+        t_lit = 2 * v + (1 - state[v])
+        f_lit = t_lit ^ 1
+        state[v] = 1 - state[v]
+        for side in range(2):
+            lit = t_lit if side == 0 else f_lit
+            for j in range(occ_ptr[lit], occ_ptr[lit + 1]):
+                cc = occ[j]
+                ntrue[cc] += -1 if side == 0 else 1
+                k = _cost_of(cc, ntrue, weight, hard, hard_weight)
+                if k > 0.0 and pos[cc] < 0:
+                    bad[n_bad] = cc
+                    pos[cc] = n_bad
+                    n_bad += 1
+                elif k == 0.0 and pos[cc] >= 0:
+                    last = bad[n_bad - 1]
+                    bad[pos[cc]] = last
+                    pos[last] = pos[cc]
+                    pos[cc] = -1
+                    n_bad -= 1
+        cost += d
+        if cost < best_cost - 1e-12:
+            best_cost = cost
+            best[:] = state
+    return best

@@ -1,0 +1,151 @@
+"""Weight learning on compiled domains: objective + optimiser, one call.
+
+:func:`learn_compiled` takes one ``(CompiledModel, Evidence)`` pair per
+training domain (all domains share the clause list, so parameter ``k`` means
+the same clause everywhere), builds the objective the method needs, runs the
+optimiser and returns a :class:`LearnResult`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from hmlv.errors import LearningError
+from hmlv.ground.model import CompiledModel, Evidence
+from hmlv.learn import optimize
+from hmlv.learn.expect import CountStats, ExactEngine, MapEngine, MCSatEngine, default_samples
+from hmlv.learn.network import LearningNetwork, build_learning_network, variable_atoms
+from hmlv.learn.objective import GaussianPrior
+from hmlv.learn.options import LearnOptions
+from hmlv.learn.pll import PseudoLikelihood
+from hmlv.learn.result import IterationRecord, LearnResult
+from hmlv.learn.templates import TrainingWorld, ground_templates
+from hmlv.learn.weights import WeightMap, weight_map_of
+
+__all__ = ["learn_compiled", "build_networks"]
+
+
+def _check_aligned(models: Sequence[CompiledModel]) -> None:
+    first = models[0]
+    for m in models[1:]:
+        if len(m.clauses) != len(first.clauses) or any(
+                a.formulas != b.formulas for a, b in zip(m.clauses, first.clauses, strict=True)):
+            raise LearningError(
+                "the training databases give different clause lists (a '+' formula expands "
+                "differently); hmlv needs the same clauses in every database")
+
+
+def build_networks(worlds: Sequence[TrainingWorld], maps: Sequence[WeightMap],
+                   non_evidence: set[str]) -> list[LearningNetwork]:
+    """The learning network of every domain for discriminative learning."""
+    return [build_learning_network(w, m, variable_atoms(w, non_evidence))
+            for w, m in zip(worlds, maps, strict=True)]
+
+
+class _Summed:
+    """Sum the count statistics of several domains (they share the parameters)."""
+
+    def __init__(self, engines: list) -> None:
+        self.engines = engines
+
+    def stats(self, w: np.ndarray) -> CountStats:
+        parts = [e.stats(w) for e in self.engines]
+        if len(parts) == 1:
+            return parts[0]
+        mean = sum(p.mean for p in parts)
+        var = sum(p.var for p in parts)
+        loglik = sum(p.log_likelihood for p in parts)
+        return _MultiStats(mean, var, log_likelihood=loglik, parts=tuple(parts))
+
+    def map_counts(self, w: np.ndarray) -> np.ndarray:
+        return sum(e.map_counts(w) for e in self.engines)
+
+
+class _MultiStats(CountStats):
+    def __init__(self, mean, var, log_likelihood, parts):
+        super().__init__(mean, var, log_likelihood=log_likelihood)
+        object.__setattr__(self, "parts", parts)
+
+    def hvp(self, d: np.ndarray) -> np.ndarray:
+        return sum(p.hvp(d) for p in self.parts)
+
+
+def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: LearnOptions,
+                   rng: np.random.Generator,
+                   callback: Callable[[IterationRecord], None] | None = None) -> LearnResult:
+    """Learn the weights of the domains' shared clauses.
+
+    Parameters
+    ----------
+    domains : sequence of (CompiledModel, Evidence)
+        One pair per training domain, compiled in ``"learn"`` mode.
+    options : LearnOptions
+    rng : numpy.random.Generator
+        The only source of randomness (MC-SAT, MaxWalkSAT).
+    callback : callable, optional
+        Called with each iteration's :class:`IterationRecord` (progress).
+
+    Returns
+    -------
+    LearnResult
+    """
+    if not domains:
+        raise LearningError("no training database")
+    models = [m for m, _ in domains]
+    _check_aligned(models)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    worlds = [ground_templates(m, e) for m, e in domains]
+    maps = [weight_map_of(m) for m in models]
+    wmap = maps[0]
+    prior = GaussianPrior.of(wmap.prior_mean, options.effective_prior_std, options.use_prior)
+    timings["ground"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    if options.method == "pll":
+        predicates = set(options.non_evidence) or None
+        objective = PseudoLikelihood(worlds, maps, prior, predicates,
+                                     options.g_equal_pred_weight)
+        out = optimize.lbfgs(objective.evaluate, np.zeros(wmap.n_weights),
+                             max_iter=options.g_max_iter, conv_thresh=options.g_conv_thresh,
+                             callback=callback)
+    else:
+        nets = build_networks(worlds, maps, set(options.non_evidence))
+        train = sum(n.train_counts for n in nets)
+        if options.method == "vp" and options.vp_inference == "map":
+            engine = _Summed([MapEngine(n, rng, options.mws_max_steps) for n in nets])
+            out = optimize.voted_perceptron(
+                engine.map_counts, train, prior, n_iter=options.n_iter,
+                learning_rate=options.learning_rate, per_weight=options.per_weight,
+                rescale_counts=sum(n.total_train_counts for n in nets),
+                momentum=options.momentum, callback=callback,
+                max_seconds=options.max_seconds)
+        else:
+            engine = _Summed([_engine(n, options, rng) for n in nets])
+            if options.method == "vp":
+                out = optimize.voted_perceptron(
+                    lambda w: engine.stats(w).mean, train, prior, n_iter=options.n_iter,
+                    learning_rate=options.learning_rate, per_weight=options.per_weight,
+                    rescale_counts=sum(n.total_train_counts for n in nets),
+                    momentum=options.momentum, average=False, callback=callback,
+                    max_seconds=options.max_seconds)
+            else:
+                solver = (optimize.diagonal_newton if options.method == "dn"
+                          else optimize.scaled_conjugate_gradient)
+                out = solver(engine.stats, train, prior, n_iter=options.n_iter,
+                             cg_lambda=options.cg_lambda, max_lambda=options.cg_max_lambda,
+                             min_ll_change=options.cg_min_ll_change,
+                             precondition=options.cg_precondition, callback=callback,
+                             max_seconds=options.max_seconds)
+    timings["learn"] = time.perf_counter() - t1
+    clause_weights = tuple(m.clause_weights(out.weights) for m in maps)
+    return LearnResult(options.method, out.weights, out.success, out.n_iter, out.message,
+                       out.history, clause_weights, tuple(models), timings)
+
+
+def _engine(lnet: LearningNetwork, options: LearnOptions, rng: np.random.Generator):
+    if options.inference == "exact":
+        return ExactEngine(lnet)
+    return MCSatEngine(lnet, default_samples(options.max_steps, lnet.min_groundings), rng)
