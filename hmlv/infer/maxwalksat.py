@@ -17,7 +17,17 @@ greedy move that would break a satisfied hard clause is scored ``-inf``
 (Alchemy's rule: such moves are taken only when nothing else is possible,
 and never by the random or SampleSat heuristics).  Since one hard clause
 outweighs all soft ones, the returned state breaks as few hard clauses as the
-walk could manage, and none when it found a way.
+walk could manage, and none when it found a way.  hmlv's addition: unless
+``break_hard``, each try first walks on the hard clauses alone (tabu, up to
+``max_steps`` flips) and starts the full walk from there, so a satisfiable
+set of hard clauses is kept even in large networks where Alchemy's walk from
+a random state never repairs them all.
+
+The walk runs on Alchemy's clause form (soft unit clauses made positive,
+identical clauses merged; :func:`hmlv.infer._sat_common.prepare`), which
+changes the cost only by a constant, so ``target_weight`` is compared with
+the cost in that form, as in Alchemy; ``unsat_weight`` is always computed on
+the network's own clauses.
 
 The kernels are in :mod:`hmlv.infer._sat_kernels`.
 """

@@ -105,6 +105,17 @@ def test_other_heuristics(heuristic):
             assert result.unsat_weight == pytest.approx(best, abs=1e-9)
 
 
+def test_many_hard_clauses_are_all_kept():
+    # 200 atoms, ~120 satisfiable hard clauses among 600: a walk started from a random
+    # state with every clause in play tends to leave some hard clauses broken; the
+    # hard-clauses-first start keeps them all
+    for seed in range(3):
+        net = random_network(np.random.default_rng(100 + seed), 200, 600)
+        assert net.hard.sum() > 80
+        result = _run(net, seed=seed, max_steps=100_000)
+        assert result.hard_violated == 0
+
+
 def test_hand_computed_negative_weights_and_blocks():
     # -2 x0 (wants x0 false), 1 (x0 v x1), 0.5 !x2 with block {x2, x3}, 3 (x3 => x1)
     net = GroundNetwork.from_clauses(4, [[1], [1, 2], [-3], [-4, 2]], [-2.0, 1.0, 0.5, 3.0],

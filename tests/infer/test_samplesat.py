@@ -68,6 +68,18 @@ def test_draws_are_solutions_and_near_uniform():
     assert tv < 0.06
 
 
+def test_annealing_off_solutions_too():
+    # late_sa off: sa_ratio percent of the moves anneal everywhere; still only solutions
+    net = GroundNetwork.from_clauses(6, FORMULA, [1.0] * len(FORMULA))
+    states = all_states(6)
+    solutions = states[good_mask(net, states)]
+    opts = samplesat.Options(late_sa=False, sa_ratio=50)
+    draws, failed = samplesat.sample(net, opts, np.random.default_rng(4), n_samples=3000)
+    counts = frequencies(draws, solutions)
+    assert failed == 0 and counts.sum() == 3000
+    assert chi2_and_tv(counts, 3000)[1] < 0.06
+
+
 def test_walksat_alone_is_not_uniform():
     # the annealing steps at a solution are what make SampleSAT near-uniform
     net = GroundNetwork.from_clauses(6, FORMULA, [1.0] * len(FORMULA))
