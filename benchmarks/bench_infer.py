@@ -1,11 +1,20 @@
 """Inference benchmark: hmlv infer beside Alchemy's timings on the shared problems (issue 3).
 
-Runs ``hmlv infer`` (one subprocess per run, timed with ``/usr/bin/time`` when
-present, else ``resource.getrusage``) on ``../shared/bench/problems/smokers-N``
-with ``-bp``, ``-ms`` and ``-m``, and on ``layer1/layer1-N`` with ``-bp`` and
-``-ms``; prints hmlv's CPU seconds and peak memory beside Alchemy's figures
-(``TIMINGS.md``, ``TIMINGS-large.md``, ``layer1/ALCHEMY.md``) as ratios, and the
-largest difference of hmlv's marginals from Alchemy's result files.
+Runs ``hmlv infer`` on ``../shared/bench/problems/smokers-N`` with ``-bp``,
+``-ms`` and ``-m``, and on ``layer1/layer1-N`` with ``-bp`` and ``-ms``, two ways:
+
+* *cold*: one ``python -m hmlv.cli infer`` subprocess per run, timed with
+  ``/usr/bin/time`` when present, else ``resource.getrusage`` -- what a user of
+  the CLI pays, interpreter start-up and imports included;
+* *in-process*: the same run through :func:`hmlv.infer.api.run_infer_command`
+  in this process after a warm-up run of each method (imports done, kernels
+  loaded) -- what a caller of the Python API pays per call (parse, ground,
+  infer, write), as ``time.process_time`` seconds.
+
+It prints both CPU figures beside Alchemy's (``TIMINGS.md``,
+``TIMINGS-large.md``, ``layer1/ALCHEMY.md``) as ratios, hmlv's peak RSS (cold
+run), the largest difference of hmlv's marginals from Alchemy's result files,
+and the 1-minute load average when the row was measured (the machine is shared).
 
 Usage::
 
@@ -16,6 +25,8 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
 import re
 import resource
@@ -23,6 +34,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -84,6 +96,30 @@ def run_hmlv(args: list[str], cwd: Path) -> tuple[float, float, str]:
     return cpu, rss, proc.stderr.strip()
 
 
+def run_in_process(args: list[str], cwd: Path) -> float:
+    """CPU seconds of one ``hmlv infer`` run through the Python API in this process."""
+    from hmlv.infer.api import run_infer_command
+    from hmlv.infer.options import parse_alchemy_args
+
+    flags = parse_alchemy_args([*args, "--quiet"])
+    here = os.getcwd()
+    os.chdir(cwd)
+    try:
+        start = time.process_time()
+        with contextlib.redirect_stderr(io.StringIO()):
+            run_infer_command(flags)
+        return time.process_time() - start
+    finally:
+        os.chdir(here)
+
+
+def load() -> str:
+    try:
+        return f"{os.getloadavg()[0]:.1f}"
+    except OSError:
+        return "-"
+
+
 def max_diff(got: dict[str, float], want: dict[str, float]) -> tuple[float, int]:
     common = [a for a in want if a in got]
     if not common:
@@ -102,10 +138,13 @@ def fmt(x: float | None, spec: str = ".3g") -> str:
 
 
 def warm_up(problems: Path, tmp: Path) -> None:
-    """One tiny run per method so that numba's compile cache is filled before timing."""
+    """One tiny run per method, cold and in-process, so that numba's compile cache is
+    filled and this process has imported and loaded everything before timing."""
     for m in FLAG.values():
-        run_hmlv(["-i", "smokers-10.mln", "-e", "smokers-10.db", "-r", str(tmp / "w.result"),
-                  "-q", "Smokes,Cancer", m], problems)
+        args = ["-i", "smokers-10.mln", "-e", "smokers-10.db", "-r", str(tmp / "w.result"),
+                "-q", "Smokes,Cancer", m]
+        run_hmlv(args, problems)
+        run_in_process(args, problems)
 
 
 def main(argv=None) -> int:
@@ -129,17 +168,18 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         warm_up(problems, tmp)
-        print("smokers-N: hmlv infer -q Smokes,Cancer "
-              "(CPU = user+sys seconds; ratio = hmlv/Alchemy)")
-        print(f"{'N':>6} {'method':>6} {'hmlv CPU':>9} {'Alch CPU':>9} {'ratio':>7} "
-              f"{'hmlv MB':>8} {'Alch MB':>8} {'ratio':>6} {'BP maxdiff':>10}  "
-              "ground atoms/clauses")
+        print("smokers-N: hmlv infer -q Smokes,Cancer (CPU = user+sys seconds; cold = "
+              "one CLI process, inproc = one API call after warm-up; ratio = hmlv/Alchemy)")
+        print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
+              f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'BP maxdiff':>12} "
+              f"{'load':>5}  ground atoms/clauses")
         for n in [int(x) for x in opts.sizes.split(",") if x]:
             for method in [m for m in opts.methods.split(",") if m]:
                 out = tmp / f"s{n}.{method}.result"
                 args = ["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r", str(out),
                         "-q", "Smokes,Cancer", FLAG[method]]
                 cpu, rss, err = run_hmlv(args, problems)
+                inproc = run_in_process(args, problems)
                 a = ref.get((n, method), {})
                 diff = ""
                 if method == "bp":
@@ -148,13 +188,15 @@ def main(argv=None) -> int:
                     diff = f"{d:.3g} ({k})"
                 sizes = re.search(r"(\d+) ground atoms, (\d+) ground clauses", err)
                 size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
-                print(f"{n:>6} {method:>6} {cpu:>9.2f} {fmt(a.get('cpu')):>9} "
-                      f"{ratio(cpu, a.get('cpu')):>7} {rss:>8.0f} {fmt(a.get('rss')):>8} "
-                      f"{ratio(rss, a.get('rss')):>6} {diff:>10}  {size}", flush=True)
+                print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
+                      f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
+                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {load():>5}  {size}",
+                      flush=True)
         print()
         print("layer1-N: hmlv infer -q lstructure (Alchemy grounds every pair)")
-        print(f"{'N':>6} {'method':>6} {'hmlv CPU':>9} {'Alch CPU':>9} {'ratio':>7} "
-              f"{'hmlv MB':>8} {'Alch MB':>8} {'maxdiff':>14}  ground atoms/clauses")
+        print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
+              f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'maxdiff':>12} "
+              f"{'load':>5}  ground atoms/clauses")
         layer_dir = problems / "layer1"
         for n in [int(x) for x in opts.layers.split(",") if x]:
             for method in ("bp", "ms"):
@@ -162,15 +204,17 @@ def main(argv=None) -> int:
                 args = ["-i", f"layer1-{n}.mln", "-e", f"layer1-{n}.db", "-r", str(out),
                         "-q", "lstructure", FLAG[method]]
                 cpu, rss, err = run_hmlv(args, layer_dir)
+                inproc = run_in_process(args, layer_dir)
                 a = layer_ref.get((n, method), {})
                 want = read_result(alchemy / "results" / "layer1" / f"layer1-{n}.{method}.result")
                 d, k = max_diff(read_result(out), want)
                 diff = f"{d:.3g} ({k})" if k else "-"
                 sizes = re.search(r"(\d+) ground atoms, (\d+) ground clauses", err)
                 size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
-                print(f"{n:>6} {method:>6} {cpu:>9.2f} {fmt(a.get('cpu')):>9} "
-                      f"{ratio(cpu, a.get('cpu')):>7} {rss:>8.0f} {fmt(a.get('rss')):>8} "
-                      f"{diff:>14}  {size}", flush=True)
+                print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
+                      f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
+                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {load():>5}  {size}",
+                      flush=True)
     return 0
 
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import operator
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -156,7 +158,90 @@ def _signed(db: Database, line: int, col: int) -> bool:
     return col <= len(text) and text[col - 1] in "!?"
 
 
+#: per thread, while :func:`compile_program` runs: id(atoms) -> (atoms, their grouping),
+#: so that the constants pass and the evidence pass group each file once
+_MEMO = threading.local()
+
+
+def _by_predicate(atoms) -> dict[str, tuple[np.ndarray, tuple, tuple]]:
+    """Atoms grouped by predicate (first-appearance order) without a Python loop per atom.
+
+    Each value is ``(positions in atoms, argument tuples, truth values)``.
+    """
+    memo = getattr(_MEMO, "groups", None)
+    if memo is not None:
+        found = memo.get(id(atoms))
+        if found is not None and found[0] is atoms:
+            return found[1]
+    groups = _group_atoms(atoms)
+    if memo is not None:
+        memo[id(atoms)] = (atoms, groups)
+    return groups
+
+
+def _group_atoms(atoms) -> dict[str, tuple[np.ndarray, tuple, tuple]]:
+    if not atoms:
+        return {}
+    names, args, truths = (tuple(map(operator.itemgetter(k), atoms)) for k in range(3))
+    code_of = {name: i for i, name in enumerate(dict.fromkeys(names))}
+    if len(code_of) == 1:
+        return {names[0]: (np.arange(len(names)), args, truths)}
+    codes = np.fromiter(map(code_of.__getitem__, names), dtype=np.int64, count=len(names))
+    out = {}
+    for name, code in code_of.items():
+        pos = np.flatnonzero(codes == code)
+        out[name] = (pos, _take(args, pos), _take(truths, pos))
+    return out
+
+
+def _take(seq: tuple, pos: np.ndarray) -> tuple:
+    picked = pos.tolist()
+    return (seq[picked[0]],) if len(picked) == 1 else operator.itemgetter(*picked)(seq)
+
+
+def _add_db_constants_fast(table: DomainTable, db: Database, prep: _Prepared) -> bool:
+    """:func:`_add_db_constants` by whole columns; ``False`` (nothing done) when a line
+    needs the general path's checks (functions, unknown predicate, wrong arity).
+
+    New constants are added in order of first appearance in the file, as the
+    general path adds them, and with the span of that first appearance.
+    """
+    if db.functions:
+        return False
+    groups = _by_predicate(db.atoms)
+    for name, (_pos, args, _truth) in groups.items():
+        types = prep.pred_types.get(name)
+        if types is None or set(map(len, args)) != {len(types)}:
+            return False
+    pending = []  # (position of the first appearance, type, constant, atom index)
+    for name, (pos, args, _truth) in groups.items():
+        types = prep.pred_types[name]
+        for j, type_name in enumerate(types):
+            column = tuple(map(operator.itemgetter(j), args))
+            lookup = table.lookup(type_name)
+            unique = dict.fromkeys(column)
+            new = [c for c in unique if c not in lookup]
+            if not new:
+                continue
+            rank = {c: k for k, c in enumerate(unique)}
+            inverse = np.fromiter(map(rank.__getitem__, column), dtype=np.int64,
+                                  count=len(column))
+            _, first = np.unique(inverse, return_index=True)
+            for c in new:
+                atom = int(pos[first[rank[c]]])
+                pending.append((atom * (len(types) + 1) + j, atom, type_name, c))
+    pending.sort(key=lambda item: (item[1], item[0]))
+    for _key, atom, type_name, constant in pending:
+        if constant in table.lookup(type_name):  # first seen in an earlier column
+            continue
+        _pred, _args, _t, line, col = db.atoms[atom]
+        table.add(type_name, constant, db.span(line, col))
+    return True
+
+
 def _add_db_constants(table: DomainTable, db: Database, prep: _Prepared, sig: Signature) -> None:
+    if _add_db_constants_fast(table, db, prep):
+        return
     pred_types = prep.pred_types
     add = table.add
     known: dict[str, tuple] = {}  # predicate -> (arg types, index dict of each type)
@@ -601,6 +686,10 @@ def build_evidence(
     ``warnings`` when a list is given).  Two true atoms in one ``!`` block are an
     error located at the second.
     """
+    databases = tuple(databases)
+    fast = _evidence_fast(model, databases)
+    if fast is not None:
+        return fast
     types = model.types
     preds = {p.name: p for p in model.predicates}
     table: dict[str, dict[tuple[int, ...], list]] = {}
@@ -648,6 +737,56 @@ def build_evidence(
             for t in (TRUE, FALSE, UNKNOWN)
         ]
         out[pred] = PredicateEvidence(*arrays)
+    return Evidence(out)
+
+
+def _evidence_fast(model: CompiledModel, databases) -> Evidence | None:
+    """:func:`build_evidence` by whole columns, for the common case; ``None`` otherwise.
+
+    Atoms are grouped by predicate, each argument column is mapped to
+    constant indices at once and the rows are encoded as flat ids (numpy).
+    Anything that needs a message or a per-atom rule -- function lines, an
+    unknown predicate or constant, a wrong arity, a repeated atom, a ``!``
+    block -- returns ``None`` and the general path handles it (with the same
+    result, in the same order: file order, which is first appearance here).
+    """
+    preds = {p.name: p for p in model.predicates}
+    for db in databases:
+        if db.functions:
+            return None
+    atoms = (databases[0].atoms if len(databases) == 1 else
+             tuple(itertools.chain.from_iterable(db.atoms for db in databases)))
+    out = {}
+    for name, (_pos, args, truths) in _by_predicate(atoms).items():
+        predicate = preds.get(name)
+        if predicate is None or predicate.has_block:
+            return None
+        arity = predicate.arity
+        if set(map(len, args)) != {arity}:
+            return None
+        n = len(args)
+        truth = np.fromiter(truths, dtype=np.int64, count=n)
+        if arity == 0:
+            if n > 1:
+                return None
+            keys = np.zeros((n, 0), dtype=np.int64)
+        else:
+            keys = np.empty((n, arity), dtype=np.int64)
+            for j, type_name in enumerate(predicate.arg_types):
+                column = map(operator.itemgetter(j), args)
+                try:
+                    keys[:, j] = np.fromiter(map(model.types[type_name]._lookup().__getitem__,
+                                                 column), dtype=np.int64, count=n)
+                except KeyError:
+                    return None
+            shape = tuple(len(model.types[t].constants) for t in predicate.arg_types)
+            try:
+                flat = np.ravel_multi_index(tuple(keys.T), shape)
+            except ValueError:  # more ground atoms than int64 counts
+                return None
+            if np.unique(flat).size != n:
+                return None
+        out[name] = PredicateEvidence(*(keys[truth == t] for t in (TRUE, FALSE, UNKNOWN)))
     return Evidence(out)
 
 
@@ -702,14 +841,19 @@ def compile_program(
 
     Parameters are those of :func:`compile_model`.
     """
-    model = compile_model(
-        program,
-        databases,
-        mode=mode,
-        prior_mean=prior_mean,
-        add_unit_clauses=add_unit_clauses,
-        soft_evidence=soft_evidence,
-    )
-    warnings: list[str] = []
-    evidence = build_evidence(model, all_databases(program, databases), warnings=warnings)
+    outer = getattr(_MEMO, "groups", None)
+    _MEMO.groups = {} if outer is None else outer
+    try:
+        model = compile_model(
+            program,
+            databases,
+            mode=mode,
+            prior_mean=prior_mean,
+            add_unit_clauses=add_unit_clauses,
+            soft_evidence=soft_evidence,
+        )
+        warnings: list[str] = []
+        evidence = build_evidence(model, all_databases(program, databases), warnings=warnings)
+    finally:
+        _MEMO.groups = outer
     return Compiled(model, evidence, tuple(warnings))

@@ -139,9 +139,11 @@ def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str
     ``options`` may be a ready ``Options`` instance of the method; otherwise
     ``option_values`` are its field names.
     """
-    t0 = time.perf_counter()
+    t_start = time.perf_counter()
     name = canonical_method(method)
     module = get_method(name)
+    # importing a method's module may load numba: timed apart from the grounding
+    t0 = time.perf_counter()
     if options is None:
         options = build_options(module, name, option_values)
     elif option_values:
@@ -164,7 +166,8 @@ def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str
     else:
         qm = query_map_state(network, result.state).astype(np.float64)
     timings = dict(result.timings)
-    timings.update({"ground": t1 - t0, "infer": t2 - t1, "total": time.perf_counter() - t0})
+    timings.update({"load_method": t0 - t_start, "ground": t1 - t0, "infer": t2 - t1,
+                    "total": time.perf_counter() - t_start})
     filled = dataclasses.replace(
         result, query_atoms=tuple(atom_names(network, network.query_atoms)),
         query_marginals=qm, timings=timings)
@@ -208,7 +211,8 @@ def infer(mln, evidence=(), queries=None, method: str = "bp", *, seed: int | Non
     InferenceResult
         With ``query_atoms`` and ``query_marginals`` filled (free atoms 0.5; for
         MAP methods, the 0/1 state of each query atom) and ``timings`` with
-        ``ground``, ``infer`` and ``total`` seconds.
+        ``load_method`` (importing the method's module), ``ground``, ``infer``
+        and ``total`` seconds.
 
     Examples
     --------
@@ -309,7 +313,8 @@ def run_infer_command(flags: dict, *, progress=None, hmlv_flags: dict | None = N
         mem_limit_kb=mem if mem is not None and mem > 0 else None,
         progress=progress, options=options)
     if style == "bp":
-        lines = bp_lines(network, result.marginals, result.query_marginals)
+        lines = bp_lines(network, result.marginals, result.query_marginals,
+                         query_names=result.query_atoms)
     elif style in ("marginal", "exact"):
         lines = marginal_lines(network, result.query_marginals, smoothed=style == "marginal",
                                formula_probabilities=result.formula_probabilities)

@@ -8,7 +8,10 @@ Alchemy, whose BP ignores blocks (U7): under hmlv's BP a block's marginals sum
 to about one.
 
 Messages have closed forms (:mod:`hmlv.infer._bp_kernels`), so one iteration
-costs O(number of literals).  The schedule is Alchemy's (``infer/bp.h``): all
+costs O(number of literals).  Two engines compute them: the numba kernels and
+a vectorised numpy twin (:mod:`hmlv.infer._bp_numpy`) that spares short runs
+the half second of loading numba; they agree to rounding
+(:attr:`Options.engine`).  The schedule is Alchemy's (``infer/bp.h``): all
 messages start at 1 (log-odds 0); every iteration, all factors send from the
 previous variable messages and all variables send from the previous factor
 messages (flooding), and the beliefs are products of the incoming factor
@@ -25,6 +28,7 @@ Alchemy then keeps going to ``max_steps`` (Q13), hmlv stops unless
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 
@@ -32,7 +36,7 @@ import numpy as np
 
 from hmlv.errors import ConfigError
 from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _bp_kernels as kernels
+from hmlv.infer import _bp_numpy
 from hmlv.infer._common import independent_formula_probabilities
 from hmlv.infer.result import InferenceResult
 
@@ -62,6 +66,14 @@ class Options:
     alchemy_beliefs : bool
         Report beliefs as Alchemy prints them (clipped log-odds, 1e-6 smoothing);
         ``False`` gives the plain normalised beliefs.
+    engine : str
+        ``"numba"`` (compiled kernels), ``"numpy"`` (vectorised, never imports
+        numba) or ``"auto"``: numba if its kernels are already loaded in this
+        process, else numpy.  The two agree to rounding (about 1e-15).  numpy's
+        vectorised ``exp``/``log`` make it as fast per iteration as the scalar
+        kernels on large networks, and it spares a cold process the half
+        second of loading numba; once loaded, numba has the lower overhead per
+        call on small networks.
     """
 
     max_steps: int = 1000
@@ -71,6 +83,11 @@ class Options:
     stop_on_convergence: bool = True
     hard_weight: float | None = None
     alchemy_beliefs: bool = True
+    engine: str = "auto"
+
+
+#: engines of :attr:`Options.engine`
+ENGINES = ("auto", "numpy", "numba")
 
 
 def _check(options: Options) -> None:
@@ -81,6 +98,9 @@ def _check(options: Options) -> None:
                           f"{options.conv_iterations}")
     if not 0.0 <= options.damping < 1.0:
         raise ConfigError(f"option damping must be in [0, 1), got {options.damping}")
+    if options.engine not in ENGINES:
+        raise ConfigError(f"option engine must be one of {', '.join(ENGINES)}, got "
+                          f"'{options.engine}'")
     if options.hard_weight is not None and not np.isfinite(options.hard_weight):
         raise ConfigError("option hard_weight must be finite (BP reads hard clauses as weighted)")
 
@@ -134,24 +154,46 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
 
     total = options.max_steps
     chunk = total if progress is None else max(1, total // 100)
+    engine = options.engine
+    if engine == "auto":
+        engine = "numba" if "hmlv.infer._bp_kernels" in sys.modules else "numpy"
+    if engine == "numba":
+        from hmlv.infer import _bp_kernels as kernels
+
+        def step(n_steps, conv_count, first_step):
+            return kernels.iterate(
+                n_steps, lit_ptr, edge_var, edge_neg, weight, block_ptr, block_var, f2n, n2f,
+                bf2n, bn2f, msgprod, new_f2n, new_bf2n, logq, prev_belief,
+                float(options.damping), float(options.conv_thresh),
+                int(options.conv_iterations), bool(options.stop_on_convergence), conv_count,
+                first_step)
+        final_beliefs = kernels.beliefs
+    else:
+        plan = _bp_numpy.make_plan(lit_ptr, edge_neg, weight, block_ptr, edge_var, block_var,
+                                   network.n_vars)
+
+        def step(n_steps, conv_count, first_step):
+            return _bp_numpy.iterate(
+                n_steps, plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
+                new_bf2n, prev_belief, float(options.damping), float(options.conv_thresh),
+                int(options.conv_iterations), bool(options.stop_on_convergence), conv_count,
+                first_step)
+        final_beliefs = _bp_numpy.beliefs
     done = 0
     conv_count = 0
     converged = False
     max_diff = 0.0
     max_msg = 0.0
     while done < total:
-        steps, conv_count, max_diff, max_msg, now_converged = kernels.iterate(
-            min(chunk, total - done), lit_ptr, edge_var, edge_neg, weight, block_ptr, block_var,
-            f2n, n2f, bf2n, bn2f, msgprod, new_f2n, new_bf2n, logq, prev_belief,
-            float(options.damping), float(options.conv_thresh), int(options.conv_iterations),
-            bool(options.stop_on_convergence), conv_count, done + 1)
+        steps, conv_count, max_diff, max_msg, now_converged = step(
+            min(chunk, total - done), conv_count, done + 1)
         done += steps
         converged = converged or now_converged
         if progress is not None:
             progress(done, total)
         if converged and options.stop_on_convergence:
             break
-    marginals = kernels.beliefs(msgprod, bool(options.alchemy_beliefs))
+    marginals = final_beliefs(msgprod, bool(options.alchemy_beliefs))
     elapsed = time.perf_counter() - start
     how = "converged" if converged else "did not converge"
     return InferenceResult(

@@ -46,27 +46,41 @@ def smooth(p: np.ndarray) -> np.ndarray:
 
 
 def atom_names(network: GroundNetwork, atom_ids: np.ndarray) -> list[str]:
-    """Alchemy text of many ground atoms, vectorised per predicate."""
+    """Alchemy text of many ground atoms, vectorised per predicate.
+
+    The names are built column by column as numpy object arrays (one string
+    concatenation per argument over a whole predicate), never atom by atom in
+    Python code.
+    """
     ids = np.asarray(atom_ids, dtype=np.int64)
-    out: list[str] = [""] * len(ids)
     if not len(ids):
-        return out
+        return []
     offsets = network.atoms.offsets
     preds = np.searchsorted(offsets, ids, side="right") - 1
     model = network.model
+    out = np.empty(len(ids), dtype=object)
     for p in np.unique(preds).tolist():
         where = np.flatnonzero(preds == p)
         pred = model.predicates[p]
         if not pred.arg_types:
-            for i in where.tolist():
-                out[i] = pred.name
+            out[where] = pred.name
             continue
         cols = np.unravel_index(ids[where] - offsets[p], network.atoms.shapes[p])
-        names = [np.asarray(model.types[t].constants, dtype=object)[c]
-                 for t, c in zip(pred.arg_types, cols, strict=True)]
-        for k, i in enumerate(where.tolist()):
-            out[i] = f"{pred.name}({','.join(n[k] for n in names)})"
-    return out
+        last = len(pred.arg_types) - 1
+        text = None
+        for k, (t, c) in enumerate(zip(pred.arg_types, cols, strict=True)):
+            constants = model.types[t].constants
+            head = "" if k else pred.name + "("
+            tail = ")" if k == last else ","
+            if len(where) >= len(constants):
+                # many atoms: each piece ("P(" + constant + ",") made once per constant
+                column = np.asarray([head + name + tail for name in constants],
+                                    dtype=object)[c]
+            else:
+                column = head + np.asarray(constants, dtype=object)[c] + tail
+            text = column if text is None else text + column
+        out[where] = text
+    return out.tolist()
 
 
 def formula_text(network: GroundNetwork, formula) -> str:
@@ -82,28 +96,59 @@ def marginal_lines(network: GroundNetwork, query_marginals: np.ndarray, *,
              for f, p in zip(network.query_formulas, formula_probabilities, strict=False)]
     values = smooth(query_marginals) if smoothed else np.asarray(query_marginals)
     names = atom_names(network, network.query_atoms)
-    lines.extend(f"{n} {format_number(v)}" for n, v in zip(names, values, strict=True))
+    if len(names) != len(values):
+        raise ValueError(f"{len(names)} query atoms but {len(values)} marginals")
+    lines.extend(name_value_lines(names, values))
     return lines
 
 
 def bp_lines(network: GroundNetwork, marginals: np.ndarray,
-             query_marginals: np.ndarray) -> list[str]:
-    """BP's lines: network atoms by predicate, then each predicate's off-network query atoms."""
+             query_marginals: np.ndarray, query_names=None) -> list[str]:
+    """BP's lines: network atoms by predicate, then each predicate's off-network query atoms.
+
+    ``query_names`` may give the names of ``network.query_atoms`` already made
+    (``InferenceResult.query_atoms``), so that they are not built twice.
+    """
     offsets = network.atoms.offsets
-    var_pred = np.searchsorted(offsets, network.var_atom, side="right") - 1
-    outside = network.query_var < 0
+    n_vars = len(network.var_atom)
+    query_var = np.asarray(network.query_var)
+    outside = query_var < 0
     q_atoms = network.query_atoms[outside]
-    q_vals = np.asarray(query_marginals)[outside]
-    q_pred = np.searchsorted(offsets, q_atoms, side="right") - 1
-    var_names = atom_names(network, network.var_atom)
-    q_names = atom_names(network, q_atoms)
-    lines: list[str] = []
-    for p in range(len(network.model.predicates)):
-        for v in np.flatnonzero(var_pred == p).tolist():
-            lines.append(f"{var_names[v]} {format_number(marginals[v])}")
-        for i in np.flatnonzero(q_pred == p).tolist():
-            lines.append(f"{q_names[i]} {format_number(q_vals[i])}")
-    return lines
+    q_vals = np.asarray(query_marginals, dtype=np.float64)[outside]
+    if query_names is not None and len(query_names) == len(network.query_atoms):
+        q_all = np.asarray(query_names, dtype=object)
+        var_names = np.empty(n_vars, dtype=object)
+        named = np.zeros(n_vars, dtype=bool)
+        var_names[query_var[~outside]] = q_all[~outside]
+        named[query_var[~outside]] = True
+        rest = np.flatnonzero(~named)
+        var_names[rest] = atom_names(network, network.var_atom[rest])
+        q_names = q_all[outside]
+    else:
+        var_names = np.asarray(atom_names(network, network.var_atom), dtype=object)
+        q_names = np.asarray(atom_names(network, q_atoms), dtype=object)
+    # network atoms first within each predicate (stable sort keeps variable order)
+    names = np.concatenate([var_names, q_names])
+    values = np.concatenate([np.asarray(marginals, dtype=np.float64), q_vals])
+    pred = np.concatenate([np.searchsorted(offsets, network.var_atom, side="right"),
+                           np.searchsorted(offsets, q_atoms, side="right")])
+    order = np.argsort(pred, kind="stable")
+    return name_value_lines(names[order], values[order])
+
+
+def name_value_lines(names, values) -> list[str]:
+    """``name value`` lines, each distinct value formatted once (``%g``, 6 digits)."""
+    names = np.asarray(names, dtype=object)
+    values = np.asarray(values, dtype=np.float64)
+    if not len(names):
+        return []
+    # np.unique holds -0.0 equal to 0.0: format those (rare) values on their own
+    unique, inverse = np.unique(values + 0.0, return_inverse=True)
+    text = np.array([format(v, "g") for v in unique.tolist()] or [""], dtype=object)
+    column = text[inverse.reshape(-1)]
+    negative_zero = np.flatnonzero((values == 0.0) & np.signbit(values))
+    column[negative_zero] = format(-0.0, "g")
+    return (names + " " + column).tolist()
 
 
 def map_true_lines(network: GroundNetwork, state: np.ndarray,
@@ -131,9 +176,10 @@ def write_atomically(path: str | Path, lines: Iterable[str]) -> None:
     except OSError as error:
         raise InputError(f"cannot write result file '{path}': {error.strerror}") from None
     try:
+        lines = list(lines)
         with os.fdopen(fd, "w") as handle:
-            for line in lines:
-                handle.write(line)
+            if lines:
+                handle.write("\n".join(lines))
                 handle.write("\n")
         os.chmod(tmp, 0o644)
         os.replace(tmp, target)

@@ -19,7 +19,7 @@ import lark
 from lark import Token, Transformer
 
 from hmlv.errors import DBSyntaxError, SourceSpan
-from hmlv.lang.parser import _Context, normalize_newlines, syntax_error
+from hmlv.lang.parser import _Context, lark_cache, normalize_newlines, syntax_error
 
 __all__ = [
     "TRUE",
@@ -95,6 +95,12 @@ _FAST_LINE = re.compile(
     r"(?:\(([ \t]*" + _CONST + r"[ \t]*(?:,[ \t]*" + _CONST + r"[ \t]*)*)\))?"
     r"[ \t]*(?://.*)?"
 )
+# the strictest common form, one atom per line, nothing else: matched over a whole file at once
+_NAMES_ONLY = r"[A-Z][A-Za-z0-9_'\-]*"
+_STRICT_LINES = re.compile(
+    r"^([!?]?)(" + _NAME + r")(?:\((" + _NAMES_ONLY + r"(?:, ?" + _NAMES_ONLY + r")*)\))?$",
+    re.MULTILINE,
+)
 _HAS_INT = re.compile(r"(?:^|,)[ \t]*-?[0-9]").search
 _SKIP = re.compile(r"[ \t]*(?://.*)?")
 _TRUTH = {"": TRUE, "!": FALSE, "?": UNKNOWN}
@@ -165,7 +171,8 @@ def _parser() -> tuple[lark.Lark, _Context]:
         grammar = resources.files("hmlv.lang").joinpath("db.lark").read_text()
         ctx = _Context()
         parser = lark.Lark(
-            grammar, parser="lalr", lexer="contextual", transformer=_DBTransformer(ctx)
+            grammar, parser="lalr", lexer="contextual", transformer=_DBTransformer(ctx),
+            cache=lark_cache("db"),
         )
         _PARSER = (parser, ctx)
     return _PARSER
@@ -182,6 +189,26 @@ def _int_or_name(text: str) -> str:
     return str(int(text)) if text[0] in "-0123456789" else text
 
 
+def _strict_atoms(text: str, lines: list[str]) -> tuple[tuple, ...] | None:
+    """The atoms of a file whose every line is ``[!|?]Name[(Const, Const..)]`` exactly.
+
+    One regular-expression scan of the whole text (no per-line matching); the
+    scan finds one match per line exactly when every line has that form, and
+    then each atom's line is its position and its column is 1.  ``None`` when
+    some line differs (blank, spaced, commented, integer constants, ...).
+    """
+    expected = len(lines) - 1 if lines and lines[-1] == "" else len(lines)
+    if expected == 0:
+        return None
+    found = _STRICT_LINES.findall(text)
+    if len(found) != expected:
+        return None
+    truth_of = _TRUTH
+    return tuple([(name, tuple(inner.replace(" ", "").split(",")) if inner else (),
+                   truth_of[sign], number, 1)
+                  for number, (sign, name, inner) in enumerate(found, 1)])
+
+
 def parse_db(text: str, path: str = "<string>") -> Database:
     """Parse ``.db`` text.
 
@@ -194,6 +221,10 @@ def parse_db(text: str, path: str = "<string>") -> Database:
     lines = text.split("\n")
     atoms: list[tuple] = []
     functions: list[tuple] = []
+    if "/*" not in text:
+        strict = _strict_atoms(text, lines)
+        if strict is not None:
+            return Database(path, strict, (), tuple(lines))
     parser, ctx = _parser()
     with _LOCK:
         ctx.path = path

@@ -9,7 +9,9 @@ a :class:`DeclOrFormula` until the loader knows whether ``P`` is declared.
 
 from __future__ import annotations
 
+import os
 import re
+import sys
 import threading
 from dataclasses import dataclass, field
 from importlib import resources
@@ -428,6 +430,27 @@ def normalize_newlines(text: str) -> str:
     return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
+def lark_cache(grammar_name: str) -> str | bool:
+    """Where lark keeps the built LALR tables of ``grammar_name`` between processes.
+
+    Building the ``.mln`` parser's tables costs about 0.1 s per process; lark
+    pickles them once and checks the grammar's hash on every load (a stale or
+    unreadable cache is rebuilt, silently).  The file sits in this package's
+    ``__pycache__`` beside the ``.pyc`` files; where that is not writable the
+    cache is off.
+    """
+    folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
+    if not os.access(folder, os.W_OK):
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError:
+            return False
+        if not os.access(folder, os.W_OK):
+            return False
+    version = "{}{}".format(*sys.version_info[:2])
+    return os.path.join(folder, f"{grammar_name}.lark-{lark.__version__}-py{version}.cache")
+
+
 _LOCK = threading.Lock()
 _PARSER: tuple[lark.Lark, _Context] | None = None
 
@@ -443,7 +466,7 @@ def _parser() -> tuple[lark.Lark, _Context]:
             lexer="contextual",
             transformer=_MLNTransformer(ctx),
             maybe_placeholders=False,
-            cache=False,
+            cache=lark_cache("mln"),
         )
         _PARSER = (parser, ctx)
     return _PARSER
