@@ -4,6 +4,13 @@ grey image (region of interest, zoom) -> Gaussian smoothing -> Canny -> dilation
 probabilistic Hough segments, merged -> (segments erased) contours fitted with
 ellipses [+ Hough circles] -> sectors; eigenvalue corners scored by contours;
 GLCM texture over large contours.  Coordinates are mapped back to full-image pixels.
+
+Operators for rendered scenes, each used only when a preset enables it:
+``colour_edges`` (colour-aware Canny instead of ``canny``), ``polygon_lines`` (polygon
+sides of the thin edge chains instead of the Hough transform), ``hough_circles.refine``
+(circles moved onto the best-supported outline), ``corners.colour`` and
+``corners.edge_mask_px`` (corners pooled over colour channels, near edges only) and
+``texture.chroma_gain`` (texture regions delimited by chroma-weighted edges).
 """
 
 from __future__ import annotations
@@ -17,9 +24,12 @@ from hmlv.errors import ConfigError
 from hmlv.vision.evidence import Layer0
 from hmlv.vision.geometry import Corner, Line, Sector, Texture
 from hmlv.vision.io import as_grey
+from hmlv.vision.operators.circle_refine import refine_circles
 from hmlv.vision.operators.circles import hough_circles
+from hmlv.vision.operators.colour_corners import colour_corners
+from hmlv.vision.operators.colour_edges import canny_lab
 from hmlv.vision.operators.corners import eigen_corners, score_contours, select_corners
-from hmlv.vision.operators.edges import canny, canny_colour
+from hmlv.vision.operators.edges import canny, canny_colour, despeckle
 from hmlv.vision.operators.ellipses import (
     centreline_groups,
     centreline_points,
@@ -30,9 +40,16 @@ from hmlv.vision.operators.ellipses import (
     lines_on_sectors,
     merge_sectors,
     ridge_map,
+    snap_to_sectors,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
-from hmlv.vision.operators.lines import hough_segments, merge_segments, straight_segments
+from hmlv.vision.operators.lines import (
+    hough_segments,
+    merge_segments,
+    split_at_junctions,
+    straight_segments,
+)
+from hmlv.vision.operators.polylines import drop_contained, polygon_segments
 from hmlv.vision.operators.texture import texture_regions
 from hmlv.vision.presets import Preset
 
@@ -115,10 +132,14 @@ def extract_layer0(
     if zoom != 1.0:
         image = cv2.resize(image, dsize=None, fx=zoom, fy=zoom, interpolation=cv2.INTER_LINEAR)
     grey = as_grey(image)
+    if p.smoothing.impulse_threshold > 0:
+        grey = despeckle(grey, threshold=p.smoothing.impulse_threshold)
 
     smooth = gaussian_smooth(grey, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
     cn = p.canny
-    if cn.colour and image.ndim == 3:
+    if p.colour_edges.enabled and image.ndim == 3:
+        edges = _colour_edges(image, p)
+    elif cn.colour and image.ndim == 3:
         colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
         edges = canny_colour(
             colour, low=cn.low, high=cn.high, aperture=cn.aperture, l2_gradient=cn.l2_gradient
@@ -137,6 +158,7 @@ def extract_layer0(
     erase = max(1, round(ep.erase_px * zoom))
 
     ridge_img = ridge_map(closed)  # one distance transform serves all later steps
+    drawn = closed  # the whole drawing, before anything is erased: support of the curves
 
     def sectors_of(mask: np.ndarray, split: bool = False) -> list[Sector]:
         return fit_sectors(
@@ -151,6 +173,8 @@ def extract_layer0(
             min_extent_deg=ep.min_extent_deg,
             full_min_deg=ep.full_min_deg,
             bin_deg=ep.bin_deg,
+            support_px=ep.support_px * zoom,
+            support_mask=drawn,
         )
 
     # 1. curves standing alone (a whole connected part fits an ellipse) are taken first
@@ -163,32 +187,47 @@ def extract_layer0(
     # 2. straight segments
     ridge = centreline_points(closed, ridge_img)
     hl = p.hough_lines
-    raw = hough_segments(
-        band,
-        threshold=hl.threshold,
-        min_length=hl.min_length * zoom,
-        max_gap=hl.max_gap * zoom,
-        rho=hl.rho,
-        theta_deg=hl.theta_deg,
-    )
+    pl = p.polygon_lines
+    if pl.enabled:
+        # thin edge chains where the (sector-erased) band still is
+        raw = polygon_segments(
+            np.where(band > 0, edges, 0).astype(np.uint8),
+            epsilon_px=pl.epsilon_px * zoom,
+            min_length=pl.min_length * zoom,
+            max_rms_px=pl.max_rms_px * zoom,
+            max_sagitta_px=pl.max_sagitta_px * zoom,
+        )
+    else:
+        raw = hough_segments(
+            band,
+            threshold=hl.threshold,
+            min_length=hl.min_length * zoom,
+            max_gap=hl.max_gap * zoom,
+            rho=hl.rho,
+            theta_deg=hl.theta_deg,
+        )
     lm = p.line_merge
     segs = merge_segments(
         raw, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom, gap_px=lm.gap_px * zoom
     )
-    segs = straight_segments(
-        segs,
-        ridge,
-        strip_px=lm.strip_px * zoom,
-        max_sagitta_px=lm.max_sagitta_px * zoom,
-        min_support=lm.min_support,
-        extend_px=lm.extend_px * zoom,
-    )
-    segs = merge_segments(
-        segs, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom, gap_px=lm.gap_px * zoom
-    )
-    # dilation grows the band by this much at each end of a stroke
-    grow = p.dilation.iterations * (p.dilation.ksize // 2)
-    segs = _shorten(segs, grow)
+    if pl.enabled:
+        segs = drop_contained(segs, distance_px=lm.distance_px * zoom)
+    else:
+        # (polygon sides are already fitted to the thin chains and end at the corners)
+        segs = straight_segments(
+            segs,
+            ridge,
+            strip_px=lm.strip_px * zoom,
+            max_sagitta_px=lm.max_sagitta_px * zoom,
+            min_support=lm.min_support,
+            extend_px=lm.extend_px * zoom,
+        )
+        segs = merge_segments(
+            segs, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom, gap_px=lm.gap_px * zoom
+        )
+        # dilation grows the band by this much at each end of a stroke
+        grow = p.dilation.iterations * (p.dilation.ksize // 2)
+        segs = _shorten(segs, grow)
 
     # 3. curves joined to lines: what is left once the lines are erased
     if ep.enabled:
@@ -211,30 +250,67 @@ def extract_layer0(
                 )
         sectors += sectors_of(curves, split=True)
         segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
+        if ep.snap_px > 0 and sectors:
+            segs = snap_to_sectors(
+                segs, sectors, reach_px=ep.snap_px * zoom, tol_px=(2.0 * ep.support_px + 1.0) * zoom
+            )
+    if lm.junction_split:
+        # collinear edges of shapes side by side, drawn as one stroke: add the pieces
+        segs = split_at_junctions(
+            segs,
+            tol_px=preset.tolerances.meet_px * zoom,
+            tol_rel=preset.tolerances.meet_rel,
+            min_piece_px=2.0 * lm.strip_px * zoom,
+            min_angle_deg=90.0 - preset.tolerances.perpendicular_deg,
+        )
     hc = p.hough_circles
     if hc.enabled:
-        for cx, cy, r in hough_circles(
-            smooth,
-            dp=hc.dp,
-            min_dist=hc.min_dist * zoom,
-            param1=hc.param1,
-            param2=hc.param2,
-            min_radius=round(hc.min_radius * zoom),
-            max_radius=round(hc.max_radius * zoom),
-        ):
-            sectors.append(Sector((cx, cy), (r, r), 0.0, 0.0, 360.0, True))
+        planes = [smooth]
+        if hc.colour and image.ndim == 3:
+            colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
+            planes = [np.ascontiguousarray(colour[:, :, k]) for k in range(colour.shape[2])]
+        circles = np.vstack(
+            [
+                hough_circles(
+                    plane,
+                    dp=hc.dp,
+                    min_dist=hc.min_dist * zoom,
+                    param1=hc.param1,
+                    param2=hc.param2,
+                    min_radius=round(hc.min_radius * zoom),
+                    max_radius=round(hc.max_radius * zoom),
+                )
+                for plane in planes
+            ]
+        )
+        if hc.refine:
+            for centre, axes, angle, _ in refine_circles(
+                edges, circles, search_rel=hc.refine_search_rel, min_cover=hc.refine_min_cover
+            ):
+                sectors.append(Sector(centre, axes, angle, 0.0, 360.0, True))
+        else:
+            for cx, cy, r in circles:
+                sectors.append(Sector((cx, cy), (r, r), 0.0, 0.0, 360.0, True))
     sectors = merge_sectors(sectors, center_px=preset.tolerances.same_center_px * zoom)
 
     corners = np.zeros((0, 2))
     cp = p.corners
     if cp.enabled:
-        found = eigen_corners(
-            smooth,
+        near_edges = None
+        if cp.edge_mask_px > 0:
+            near_edges = dilate(edges, iterations=cp.edge_mask_px, ksize=3)
+        corner_image = smooth
+        if cp.colour and image.ndim == 3:
+            corner_image = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
+        find = colour_corners if cp.colour else eigen_corners
+        found = find(
+            corner_image,
             max_corners=cp.max_corners,
             quality=cp.quality,
             min_distance=cp.min_distance * zoom,
             block_size=cp.block_size,
             use_harris=cp.use_harris,
+            mask=near_edges,
         )
         contours, _ = cv2.findContours(band, mode=cv2.RETR_EXTERNAL, method=cv2.CHAIN_APPROX_SIMPLE)
         scores = score_contours(
@@ -248,9 +324,12 @@ def extract_layer0(
     textures = []
     tp = p.texture
     if tp.enabled:
+        regions = band
+        if tp.chroma_gain > 0 and image.ndim == 3:
+            regions = _chroma_band(image, p)
         textures = texture_regions(
             grey,
-            band,
+            regions,
             min_area=tp.min_area * zoom * zoom,
             levels=tp.levels,
             distance=tp.distance,
@@ -278,6 +357,45 @@ def extract_layer0(
     return Layer0.from_primitives(
         image_name, (width, height), lines, out_sectors, out_corners, out_textures
     )
+
+
+def _colour_edges(image: np.ndarray, p) -> np.ndarray:
+    """The ``colour_edges`` operator: Canny per RGB channel, or on chroma-scaled Lab."""
+    ce, cn = p.colour_edges, p.canny
+    colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
+    if ce.chroma_gain > 0:
+        return canny_lab(
+            colour,
+            low=ce.low,
+            high=ce.high,
+            chroma_gain=ce.chroma_gain,
+            aperture=cn.aperture,
+            l2_gradient=cn.l2_gradient,
+        )
+    return canny_colour(
+        colour, low=ce.low, high=ce.high, aperture=cn.aperture, l2_gradient=cn.l2_gradient
+    )
+
+
+def _chroma_band(image: np.ndarray, p) -> np.ndarray:
+    """Dilated and closed Canny edges of the chroma-weighted Lab image (texture regions)."""
+    colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
+    ce = p.colour_edges
+    low, high = (ce.low, ce.high) if ce.enabled else (p.canny.low, p.canny.high)
+    edges = canny_lab(
+        colour,
+        low=low,
+        high=high,
+        chroma_gain=p.texture.chroma_gain,
+        lightness_gain=p.texture.lightness_gain,
+        aperture=p.canny.aperture,
+        l2_gradient=p.canny.l2_gradient,
+    )
+    band = dilate(edges, iterations=p.dilation.iterations, ksize=p.dilation.ksize)
+    if p.ellipses.close_px > 1:
+        kernel = np.ones((p.ellipses.close_px, p.ellipses.close_px), np.uint8)
+        band = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
+    return band
 
 
 def _shorten(segs: np.ndarray, amount: float) -> np.ndarray:

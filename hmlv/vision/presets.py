@@ -28,6 +28,8 @@ __all__ = [
     "CannyParams",
     "DilationParams",
     "HoughLineParams",
+    "ColourEdgeParams",
+    "PolygonLineParams",
     "LineMergeParams",
     "EllipseParams",
     "HoughCircleParams",
@@ -45,10 +47,16 @@ PRESET_NAMES = ("synthetic", "icub", "real")
 
 @dataclass(frozen=True)
 class SmoothingParams:
-    """Gaussian smoothing (``cv2.GaussianBlur``); ``ksize`` odd, 0 or 1 turns it off."""
+    """Gaussian smoothing (``cv2.GaussianBlur``); ``ksize`` odd, 0 or 1 turns it off.
+
+    ``impulse_threshold`` > 0: first, isolated pixels that differ from their 3 x 3
+    median by more than this are replaced by it, and impulses stuck to strokes too
+    when the image has many (:func:`hmlv.vision.operators.edges.despeckle`).
+    """
 
     ksize: int = 9
     sigma: float = 0.0
+    impulse_threshold: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,22 @@ class CannyParams:
     aperture: int = 3
     l2_gradient: bool = False
     colour: bool = False
+
+
+@dataclass(frozen=True)
+class ColourEdgeParams:
+    """Colour-aware edges for rendered scenes, replacing ``canny`` when ``enabled``.
+
+    Canny with thresholds ``low``/``high`` on the smoothed colour image: on each RGB
+    channel, combined (``chroma_gain`` 0), or on the Lab image with its chroma scaled by
+    ``chroma_gain`` (:mod:`hmlv.vision.operators.colour_edges`).  ``canny`` keeps the
+    thesis's operator and values for reference.
+    """
+
+    enabled: bool = False
+    low: float = 10.0
+    high: float = 40.0
+    chroma_gain: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -86,12 +110,31 @@ class HoughLineParams:
 
 
 @dataclass(frozen=True)
+class PolygonLineParams:
+    """Line segments as polygon sides of the thin edge chains, replacing the Hough
+    transform when ``enabled`` (:mod:`hmlv.vision.operators.polylines`).
+
+    Douglas-Peucker with tolerance ``epsilon_px``; sides of at least ``min_length`` whose
+    points lie within ``max_rms_px`` (RMS) of their line and bow by at most
+    ``max_sagitta_px`` are kept; duplicates are merged with ``line_merge``'s tolerances.
+    """
+
+    enabled: bool = False
+    epsilon_px: float = 2.0
+    min_length: float = 15.0
+    max_rms_px: float = 1.0
+    max_sagitta_px: float = 0.7
+
+
+@dataclass(frozen=True)
 class LineMergeParams:
     """Merging of collinear duplicate Hough segments into one segment per edge.
 
     Also the straightness check that drops chords of curves and refits and extends the
     kept segments (``strip_px``, ``max_sagitta_px``, ``min_support``, ``extend_px``; see
     :func:`hmlv.vision.operators.lines.straight_segments`).
+    ``junction_split``: also give the pieces of a segment between the points where
+    other segments' ends meet it (:func:`hmlv.vision.operators.lines.split_at_junctions`).
     """
 
     angle_deg: float = 4.0
@@ -101,6 +144,7 @@ class LineMergeParams:
     max_sagitta_px: float = 1.5
     min_support: float = 0.3
     extend_px: float = 1.2
+    junction_split: bool = False
 
 
 @dataclass(frozen=True)
@@ -115,6 +159,11 @@ class EllipseParams:
     ``max_residual_rel`` times the minor semi-axis); the semi-axes must lie in
     ``[min_axis_px, max_axis_px]``.  An arc covering at least ``full_min_deg`` is full;
     the arc's extent is measured on ``bin_deg`` wide bins of the parametric angle.
+    ``support_px`` > 0: the extent also counts the stretches of the fitted ellipse
+    that lie within that distance of the drawing's centre lines (where erased lines
+    touch the curve).  ``snap_px`` > 0: line ends within that distance of a found arc
+    are moved onto the point where they meet it
+    (:func:`hmlv.vision.operators.ellipses.snap_to_sectors`).
     """
 
     enabled: bool = True
@@ -129,11 +178,21 @@ class EllipseParams:
     erase_px: int = 11
     erase_extend_px: float = 0.0
     close_px: int = 5
+    support_px: float = 0.0
+    snap_px: float = 0.0
 
 
 @dataclass(frozen=True)
 class HoughCircleParams:
-    """Hough circles (``cv2.HoughCircles`` with ``HOUGH_GRADIENT``)."""
+    """Hough circles (``cv2.HoughCircles`` with ``HOUGH_GRADIENT``).
+
+    ``refine``: each circle is moved to the best-supported circle of the Canny edges
+    nearby (centre and radius within ``refine_search_rel`` of the radius) and refitted
+    as an ellipse; circles supported over less than ``refine_min_cover`` of the turn are
+    dropped (:mod:`hmlv.vision.operators.circle_refine`).  ``colour``: circles of each
+    channel of the smoothed colour image, pooled (an orange ball on a tan table has
+    hardly any grey-level outline).
+    """
 
     enabled: bool = False
     dp: float = 1.0
@@ -142,6 +201,10 @@ class HoughCircleParams:
     param2: float = 40.0
     min_radius: int = 5
     max_radius: int = 0
+    refine: bool = False
+    refine_search_rel: float = 0.25
+    refine_min_cover: float = 0.6
+    colour: bool = False
 
 
 @dataclass(frozen=True)
@@ -152,7 +215,11 @@ class CornerParams:
     of a contour's centre (contour area at least ``min_contour_area``) are selected
     for it; the contour's score is ``variance / n_selected`` (variance = sum of the
     variances of x and y of the selected corners); corners of contours whose score is
-    at most ``max_score`` are kept.
+    at most ``max_score`` are kept.  ``edge_mask_px`` > 0: corners are looked for only
+    within that many pixels of a Canny edge (fine texture away from every outline, as a
+    rendered table's, then cannot crowd out the objects' corners).  ``colour``: corners of
+    each RGB channel of the smoothed image, pooled (a vertex between colours of equal
+    grey level has no grey-level corner).
     """
 
     enabled: bool = False
@@ -164,17 +231,28 @@ class CornerParams:
     radius_factor: float = 1.6
     min_contour_area: float = 100.0
     max_score: float = 1.0e6
+    edge_mask_px: int = 0
+    colour: bool = False
 
 
 @dataclass(frozen=True)
 class TextureParams:
-    """Grey-level co-occurrence texture over contour regions (§4.5.1)."""
+    """Grey-level co-occurrence texture over contour regions (§4.5.1).
+
+    ``chroma_gain`` > 0 (colour images): the regions are delimited by Canny edges
+    (``colour_edges.low``/``high`` when those are enabled, else ``canny``'s) of the Lab
+    image with chroma scaled by ``chroma_gain`` and
+    lightness by ``lightness_gain`` (shadows then do not join a region), instead of the
+    main edge band.
+    """
 
     enabled: bool = False
     min_area: float = 400.0
     levels: int = 16
     distance: int = 1
     max_regions: int = 50
+    chroma_gain: float = 0.0
+    lightness_gain: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -191,6 +269,8 @@ class VisionParams:
     corners: CornerParams = field(default_factory=CornerParams)
     texture: TextureParams = field(default_factory=TextureParams)
     zoom: float = 1.0
+    colour_edges: ColourEdgeParams = field(default_factory=ColourEdgeParams)
+    polygon_lines: PolygonLineParams = field(default_factory=PolygonLineParams)
 
 
 @dataclass(frozen=True)

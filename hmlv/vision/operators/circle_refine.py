@@ -1,0 +1,142 @@
+"""Refinement of circle candidates against the edge map: best-supported circle nearby.
+
+A Hough circle of a shaded sphere often settles on the shading ring or on the shadow:
+its centre is a few pixels off and its radius too small or too large.  Around each
+candidate ``(cx, cy, r)`` this searches centres within ``search_rel * r`` (1 px grid)
+and radii within ``[1 - search_rel, 1 + search_rel] * r`` (centres on a 2 px grid,
+then every pixel around the best) for the circle that the thin
+edge pixels support over the widest range of directions (``bin_deg`` bins with an edge
+pixel within ``tol_px`` of the circle), then fits an ellipse to those supporting
+pixels.  A candidate whose best circle is supported over less than ``min_cover`` of
+the turn is dropped.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+__all__ = ["refine_circle", "refine_circles"]
+
+
+def refine_circle(
+    edge_points: np.ndarray,
+    circle: tuple[float, float, float],
+    *,
+    search_rel: float = 0.25,
+    tol_px: float = 1.5,
+    bin_deg: float = 5.0,
+) -> tuple[tuple[float, float], tuple[float, float], float, float] | None:
+    """Best-supported ellipse near one circle candidate.
+
+    Parameters
+    ----------
+    edge_points : ndarray
+        ``float[n, 2]`` edge pixel coordinates ``x, y``.
+    circle : (float, float, float)
+        Candidate ``cx, cy, r``.
+    search_rel : float
+        Search range for the centre (``search_rel * r`` in x and y) and the radius.
+    tol_px : float
+        Largest distance of a supporting edge pixel from the circle.
+    bin_deg : float
+        Width of the direction bins.
+
+    Returns
+    -------
+    tuple or None
+        ``(centre, (a, b), angle, cover)``: the fitted ellipse (semi-axes ``a >= b``,
+        ``angle`` in degrees, ``cv2.ellipse`` convention) and the fraction of direction
+        bins the best circle is supported in; None when no edge pixel is near.
+    """
+    cx, cy, r = (float(v) for v in circle)
+    if r <= 0:
+        return None
+    reach = search_rel * r
+    pts = np.asarray(edge_points, dtype=np.float64).reshape(-1, 2)
+    d0 = np.hypot(pts[:, 0] - cx, pts[:, 1] - cy)
+    pts = pts[(d0 >= (1 - 2 * search_rel) * r) & (d0 <= (1 + 2 * search_rel) * r + reach)]
+    if len(pts) < 5:
+        return None
+    n_bins = max(8, round(360.0 / bin_deg))
+    offsets = np.arange(-math.floor(reach), math.floor(reach) + 1, dtype=np.float64)
+    r_lo, r_hi = (1 - search_rel) * r, (1 + search_rel) * r
+    r_step = tol_px
+    n_r = max(1, math.ceil((r_hi - r_lo) / r_step) + 1)
+    # coarse grid of centres (2 px), then every pixel around the best one
+    coarse = offsets[::2]
+    best = _best_circle(pts, cx, cy, coarse, r_lo, r_step, n_r, n_bins)
+    fine = np.arange(-2.0, 3.0)
+    best = _best_circle(pts, best[1], best[2], fine, r_lo, r_step, n_r, n_bins)
+    hits, x, y, rad = best
+    if hits <= 0:
+        return None
+    dist = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+    support = pts[np.abs(dist - rad) <= tol_px]
+    cover = hits / n_bins
+    if len(support) >= 6:
+        (ex, ey), (w, h), ang = cv2.fitEllipse(support.astype(np.float32))
+        a, b = w / 2.0, h / 2.0
+        if a < b:
+            a, b, ang = b, a, ang + 90.0
+        if np.isfinite([ex, ey, a, b]).all() and math.hypot(ex - x, ey - y) <= tol_px + 0.2 * rad:
+            return (float(ex), float(ey)), (float(a), float(b)), float(ang % 180.0), cover
+    return (x, y), (rad, rad), 0.0, cover
+
+
+def _best_circle(pts, cx, cy, offsets, r_lo, r_step, n_r, n_bins):
+    """(bins, x, y, r) of the best-supported circle with centre on a grid around ``cx, cy``."""
+    gx, gy = np.meshgrid(offsets, offsets)
+    centres = np.column_stack([cx + gx.ravel(), cy + gy.ravel()])  # K x 2
+    vx = pts[None, :, 0] - centres[:, 0:1]
+    vy = pts[None, :, 1] - centres[:, 1:2]
+    rb = np.rint((np.hypot(vx, vy) - r_lo) / r_step).astype(np.int64)
+    ab = ((np.degrees(np.arctan2(vy, vx)) % 360.0) * (n_bins / 360.0)).astype(np.int64) % n_bins
+    kk = np.broadcast_to(np.arange(len(centres))[:, None], rb.shape)
+    ok = (rb >= 0) & (rb < n_r)
+    occupied = np.zeros((len(centres), n_r, n_bins), dtype=bool)
+    occupied[kk[ok], rb[ok], ab[ok]] = True
+    counts = occupied.sum(axis=2)  # K x n_r
+    k, j = divmod(int(np.argmax(counts)), n_r)
+    return int(counts[k, j]), float(centres[k, 0]), float(centres[k, 1]), r_lo + j * r_step
+
+
+def refine_circles(
+    edges: np.ndarray,
+    circles: np.ndarray,
+    *,
+    search_rel: float = 0.25,
+    tol_px: float = 1.5,
+    bin_deg: float = 5.0,
+    min_cover: float = 0.6,
+) -> list[tuple[tuple[float, float], tuple[float, float], float, float]]:
+    """:func:`refine_circle` for each candidate; keep those supported over ``min_cover``.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``uint8[h, w]`` thin edge map (non-zero = edge).
+    circles : ndarray
+        ``float[n, 3]`` candidates ``cx, cy, r``.
+    search_rel, tol_px, bin_deg
+        As for :func:`refine_circle`.
+    min_cover : float
+        Smallest fraction of direction bins with support.
+
+    Returns
+    -------
+    list of tuple
+        ``(centre, (a, b), angle, cover)`` per kept candidate.
+    """
+    ys, xs = np.nonzero(edges)
+    pts = np.column_stack([xs, ys]).astype(np.float64)
+    out = []
+    for circle in np.asarray(circles, dtype=np.float64).reshape(-1, 3):
+        fit = refine_circle(
+            pts, tuple(circle), search_rel=search_rel, tol_px=tol_px, bin_deg=bin_deg
+        )
+        if fit is not None and fit[3] >= min_cover:
+            out.append(fit)
+    return out

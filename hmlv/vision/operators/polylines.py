@@ -1,0 +1,151 @@
+"""Line segments from polygon approximation of edge chains.
+
+On clean, thin edges (rendered scenes) each connected edge chain is approximated by a
+polygon (Douglas-Peucker, ``cv2.approxPolyDP``); every polygon side that is long
+enough becomes a segment, refitted by least squares to the chain points it spans.
+Unlike the probabilistic Hough transform this splits an outline exactly at its
+corners, so one straight edge gives one segment ending at the corner.  A chain traced
+by ``cv2.findContours`` runs out and back along a thin edge, so each side appears
+twice; :func:`hmlv.vision.operators.lines.merge_segments` joins the duplicates, and
+:func:`drop_contained` removes short pieces lying along a longer side (the two
+traversals of an acute corner can differ by a spur).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["polygon_segments", "drop_contained"]
+
+
+def polygon_segments(
+    edges: np.ndarray,
+    *,
+    epsilon_px: float = 2.0,
+    min_length: float = 10.0,
+    max_rms_px: float = 1.0,
+    max_sagitta_px: float = 1.0,
+) -> np.ndarray:
+    """Straight sides of the polygonal approximations of the edge chains.
+
+    Parameters
+    ----------
+    edges : ndarray
+        ``uint8[h, w]`` thin edge map (Canny output), non-zero = edge.
+    epsilon_px : float
+        Douglas-Peucker tolerance: largest distance of a chain point from its side.
+    min_length : float
+        Shortest side kept.
+    max_rms_px : float
+        Sides whose points lie farther (RMS) from the fitted line are dropped.
+    max_sagitta_px : float
+        Sides whose points bow away from the fitted line by more than this (the sagitta
+        of the parabola fitted across the side) are chords of a curve and dropped.
+
+    Returns
+    -------
+    ndarray
+        ``float64[n, 4]`` rows ``x1, y1, x2, y2``.
+    """
+    contours, _ = cv2.findContours(edges, mode=cv2.RETR_LIST, method=cv2.CHAIN_APPROX_NONE)
+    out: list[tuple[float, float, float, float]] = []
+    for contour in contours:
+        chain = contour.reshape(-1, 2)
+        n = len(chain)
+        if n < 2 * min_length:
+            continue  # out-and-back traversal: a side of length L has about 2 L points
+        poly = cv2.approxPolyDP(contour, epsilon=epsilon_px, closed=True).reshape(-1, 2)
+        if len(poly) < 2:
+            continue
+        index = _vertex_indices(chain, poly)
+        for k in range(len(index)):
+            i, j = index[k], index[(k + 1) % len(index)]
+            pts = chain[i : j + 1] if j >= i else np.vstack([chain[i:], chain[: j + 1]])
+            if len(pts) < min_length:
+                continue
+            seg = _fit(pts.astype(np.float64), max_rms_px, max_sagitta_px)
+            if seg is not None and np.hypot(seg[2] - seg[0], seg[3] - seg[1]) >= min_length:
+                out.append(seg)
+    if not out:
+        return np.zeros((0, 4))
+    return np.asarray(out, dtype=np.float64)
+
+
+def _vertex_indices(chain: np.ndarray, poly: np.ndarray) -> list[int]:
+    """Index in ``chain`` of each polygon vertex, searched forwards in order."""
+    index: list[int] = []
+    start = 0
+    for vertex in poly:
+        hits = np.flatnonzero((chain == vertex).all(axis=1))
+        if len(hits) == 0:
+            continue
+        later = hits[hits >= start]
+        hit = int(later[0] if len(later) else hits[0])
+        index.append(hit)
+        start = hit
+    return index
+
+
+def _fit(
+    pts: np.ndarray, max_rms_px: float, max_sagitta_px: float
+) -> tuple[float, float, float, float] | None:
+    """Least-squares line through ``pts``, clipped to their extent along it (None when
+    the points are not straight enough)."""
+    centre = pts.mean(axis=0)
+    centred = pts - centre
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    u = vt[0]
+    normal = np.array([-u[1], u[0]])
+    t = centred @ u
+    offset = centred @ normal
+    if float(np.sqrt(np.mean(offset**2))) > max_rms_px:
+        return None
+    lo, hi = float(t.min()), float(t.max())
+    half = 0.5 * (hi - lo)
+    if half > 0 and len(pts) >= 5:
+        s = (t - 0.5 * (hi + lo)) / half  # -1 .. 1 across the side
+        curvature = np.polyfit(s, offset, 2)[0]
+        if abs(float(curvature)) > max_sagitta_px:  # offset at the ends minus the middle
+            return None
+    a, b = centre + lo * u, centre + hi * u
+    return (float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+
+
+def drop_contained(segments: np.ndarray, *, distance_px: float = 2.0) -> np.ndarray:
+    """Drop each segment whose both ends lie within ``distance_px`` of a longer one.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    distance_px : float
+        Largest distance of an end from the longer segment (clipped to its extent).
+
+    Returns
+    -------
+    ndarray
+        The kept rows, longest first.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    lengths = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+    segs = segs[np.argsort(-lengths, kind="stable")]
+    lengths = np.sort(lengths)[::-1]
+    keep = np.zeros(len(segs), dtype=bool)
+    for i in range(len(segs)):
+        longer = np.flatnonzero(keep[:i] & (lengths[:i] > lengths[i]))
+        if len(longer) == 0:
+            keep[i] = True
+            continue
+        others = segs[longer]
+        d0 = _point_distances(segs[i, :2], others)
+        d1 = _point_distances(segs[i, 2:], others)
+        keep[i] = not np.any((d0 <= distance_px) & (d1 <= distance_px))
+    return segs[keep]
+
+
+def _point_distances(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """Distance of point ``p`` to each segment (clipped to its ends)."""
+    a, d = segs[:, :2], segs[:, 2:] - segs[:, :2]
+    t = np.clip(((p - a) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    return np.hypot(*(a + t[:, None] * d - p).T)
