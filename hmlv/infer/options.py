@@ -23,10 +23,10 @@ __all__ = ["FLAG_FIELDS", "METHOD_ALIASES", "canonical_method", "build_options",
 FLAG_FIELDS: dict[str, tuple[str, ...]] = {
     "maxSteps": ("max_steps",),
     "mwsMaxSteps": ("max_steps", "mws_max_steps"),
-    "tries": ("tries",),
+    "tries": ("tries", "mws_tries"),
     "targetWt": ("target_weight", "target_wt"),
     "breakHardClauses": ("break_hard", "break_hard_clauses"),
-    "heuristic": ("heuristic",),
+    "heuristic": ("heuristic", "init_heuristic"),
     "tabuLength": ("tabu_length",),
     "burnMinSteps": ("burn_min_steps",),
     "burnMaxSteps": ("burn_max_steps", "burn_in"),
@@ -41,10 +41,11 @@ FLAG_FIELDS: dict[str, tuple[str, ...]] = {
     "damping": ("damping",),
 }
 
-#: flags that only belong to MaxWalkSAT when the method is MAP (``-maxSteps`` is
-#: MC-SAT's / BP's sample count; MaxWalkSAT's flips come from ``-mwsMaxSteps``)
-_MAP_ONLY = {"mwsMaxSteps"}
+#: ``-maxSteps`` is MC-SAT's / BP's sample count, never MaxWalkSAT's flips, which
+#: come from ``-mwsMaxSteps``; for the other methods ``-mwsMaxSteps`` can only set
+#: the flips of an inner MaxWalkSAT (MC-SAT's start), never their own ``max_steps``
 _NOT_FOR_MAP = {"maxSteps"}
+_INNER_MWS_FIELDS = {"mwsMaxSteps": ("mws_max_steps",)}
 
 #: friendly names accepted by the Python API
 METHOD_ALIASES = {"ms": "mcsat", "mc-sat": "mcsat", "map": "maxwalksat", "mws": "maxwalksat",
@@ -83,9 +84,10 @@ def options_from_flags(module: ModuleType, method: str, flags: Mapping[str, Any]
             continue
         if method == "maxwalksat" and flag in _NOT_FOR_MAP:
             continue
-        if method != "maxwalksat" and flag in _MAP_ONLY:
-            continue
-        for field in FLAG_FIELDS.get(flag, ()):
+        candidates = FLAG_FIELDS.get(flag, ())
+        if method != "maxwalksat" and flag in _INNER_MWS_FIELDS:
+            candidates = _INNER_MWS_FIELDS[flag]
+        for field in candidates:
             if field in names:
                 chosen[field] = value
                 break
