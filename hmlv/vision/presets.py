@@ -161,9 +161,9 @@ class EllipseParams:
     the arc's extent is measured on ``bin_deg`` wide bins of the parametric angle.
     ``support_px`` > 0: the extent also counts the stretches of the fitted ellipse
     that lie within that distance of the drawing's centre lines (where erased lines
-    touch the curve).  ``snap_px`` > 0: line ends within that distance of a found arc
-    are moved onto the point where they meet it
-    (:func:`hmlv.vision.operators.ellipses.snap_to_sectors`).
+    touch the curve).  ``snap_px`` > 0: line ends within that distance of a found arc's
+    major-axis vertex (the vertex within ``2 support_px + 1`` of the line) are moved
+    onto it (:func:`hmlv.vision.operators.ellipses.snap_to_sectors`).
     """
 
     enabled: bool = True

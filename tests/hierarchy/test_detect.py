@@ -19,14 +19,6 @@ from hmlv.infer.api import infer
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
 
-#: classes whose layer-0 evidence the vision front end does not yet deliver on the samples:
-#: cone and cylinder need elliptical sectors fitted to the drawn ellipses (the fitted axes are
-#: off by up to a factor of two), a train's squares share collinear edges that come out as one
-#: merged segment, so no two opposite L-structures meet (hmlv.vision's `intersects`).
-LAYER0_GAPS = {"cone": "sector fitting", "cylinder": "sector fitting",
-               "train": "merged collinear edges"}
-
-
 def _truth(folder: str):
     path = EXAMPLES / folder / "truth.json"
     if not path.is_file():
@@ -43,12 +35,7 @@ def _synthetic_cases():
         if entry.get("noise", "none") != "none":
             continue
         for k, obj in enumerate(entry["objects"]):
-            marks = []
-            if obj["label"] in LAYER0_GAPS:
-                marks.append(pytest.mark.xfail(strict=True,
-                                               reason=f"layer 0: {LAYER0_GAPS[obj['label']]}"))
-            cases.append(pytest.param(entry["image"], k, marks=marks,
-                                      id=f"{entry['image']}-{obj['label']}"))
+            cases.append(pytest.param(entry["image"], k, id=f"{entry['image']}-{obj['label']}"))
     return cases
 
 
@@ -73,10 +60,9 @@ def test_noise_free_synthetic_object_is_found(image, index, synthetic_results):
     assert matches, (truth, [(d.label, d.bbox) for d in result.detections])
 
 
-def test_noise_free_squares_and_triangles_are_not_invented(synthetic_results):
+def test_noise_free_objects_are_not_invented(synthetic_results):
     for entry in _truth("synthetic"):
-        labels = {o["label"] for o in entry["objects"]}
-        if entry.get("noise", "none") != "none" or labels & set(LAYER0_GAPS):
+        if entry.get("noise", "none") != "none":
             continue
         for d in synthetic_results(entry["image"]).detections:
             assert any(d.label == o["label"] and iou(d.bbox, o["bbox"]) >= 0.5
@@ -96,12 +82,20 @@ def test_cli_json_schema_annotation_and_failed_image(tmp_path):
     assert "broken.png" in result.output
     data = json.loads(out.read_text())
     assert [e["image"] for e in data["images"]] == images
+    manifest = load_model("synthetic").manifest
+    floor = {}  # the interface floor of the layer that outputs each object (README: trains 0.4)
+    for layer in manifest.layers:
+        rule = layer.interface or manifest.interface
+        for out in layer.outputs:
+            obj = manifest.object_of(out.predicate)
+            if obj is not None:
+                floor[obj.label] = rule.min_probability
     for entry in data["images"]:
         assert set(entry) == {"image", "detections"}
         for d in entry["detections"]:
             assert set(d) == {"label", "bbox", "probability", "parts"}
             assert len(d["bbox"]) == 4 and all(isinstance(v, int) for v in d["bbox"])
-            assert 0.5 <= d["probability"] <= 1.0 and d["parts"]
+            assert floor[d["label"]] <= d["probability"] <= 1.0 and d["parts"]
     assert any(entry["detections"] for entry in data["images"])
     for path, entry in zip(images, data["images"], strict=True):
         picture = cv2.imread(str(tmp_path / "ann" / Path(path).name))
@@ -221,10 +215,7 @@ def test_rendered_detections_are_correct():
                        for o in entry["objects"]), (entry["image"], d.label, d.bbox)
 
 
-@pytest.mark.parametrize("label", [
-    pytest.param("cube", marks=pytest.mark.xfail(
-        strict=True, reason="layer 0: too few corners in the active-vision regions")),
-    "sphere"])
+@pytest.mark.parametrize("label", ["cube", "sphere"])
 def test_rendered_objects_found_in_some_view(label):
     """Thesis Table 4.6's detection-per-object: an object counts when a view finds it."""
     runs = _detections_of("icub", "icub")

@@ -297,3 +297,121 @@ def test_chord_segments_tells_chords_of_a_curve_from_lines_touching_it():
         segs, pieces, support, reach_px=8.5, strip_px=5.0, max_residual_px=1.5
     )
     assert is_chord.tolist() == [True, False]
+
+
+def test_split_at_junctions_adds_the_pieces_between_corners():
+    from hmlv.vision.operators.lines import split_at_junctions
+
+    segs = np.array([
+        [0.0, 100.0, 300.0, 100.0],    # one stroke: bottom edges of two squares side by side
+        [200.0, 100.0, 200.0, 0.0],    # the right square's left side ends on it at x = 200
+        [0.0, 0.0, 0.0, 100.0],        # a corner at the stroke's end: no cut there
+        [100.0, 150.0, 100.0, 50.0],   # crosses the stroke: no junction
+        [250.0, 97.0, 280.0, 60.0],    # ends on it at 51 degrees, less than min_angle: none
+    ])
+    out = split_at_junctions(segs, tol_px=8.0, tol_rel=0.1, min_piece_px=10.0,
+                             min_angle_deg=80.0)
+    np.testing.assert_allclose(out[: len(segs)], segs)       # the whole segments stay
+    np.testing.assert_allclose(out[len(segs):], [[0, 100, 200, 100], [200, 100, 300, 100]])
+    # an end short of the line by less than tol_px + tol_rel * length still makes a junction
+    short = np.array([[0.0, 100.0, 300.0, 100.0], [120.0, 89.0, 120.0, 0.0]])
+    out = split_at_junctions(short, tol_px=8.0, tol_rel=0.1, min_piece_px=10.0)
+    np.testing.assert_allclose(out[2:], [[0, 100, 120, 100], [120, 100, 300, 100]])
+    far = np.array([[0.0, 100.0, 300.0, 100.0], [120.0, 80.0, 120.0, 0.0]])  # 20 > 8 + 8
+    assert len(split_at_junctions(far, tol_px=8.0, tol_rel=0.1, min_piece_px=10.0)) == 2
+
+
+def test_snap_to_sectors_moves_an_overshooting_end_onto_the_vertex():
+    from hmlv.vision.geometry import Sector
+    from hmlv.vision.operators.ellipses import snap_to_sectors
+
+    top = Sector((100.0, 200.0), (60.0, 24.0), 90.0, 0.0, 360.0, True)  # vertices (100, 140/260)
+    segs = np.array([
+        [86.0, 141.0, 300.0, 141.0],   # overshoots the vertex by 14 px, 1 px off it
+        [60.0, 300.0, 300.0, 300.0],   # nowhere near a vertex
+    ])
+    out = snap_to_sectors(segs, [top], reach_px=16.0, tol_px=5.0)
+    np.testing.assert_allclose(out[0], [100.0, 141.0, 300.0, 141.0], atol=1e-9)
+    np.testing.assert_allclose(out[1], segs[1])
+    # beyond reach, or the vertex too far from the line: unchanged
+    np.testing.assert_allclose(snap_to_sectors(segs[:1], [top], reach_px=12.0, tol_px=5.0),
+                               segs[:1])
+    np.testing.assert_allclose(snap_to_sectors(segs[:1], [top], reach_px=16.0, tol_px=0.5),
+                               segs[:1])
+
+
+def test_arc_coverage_and_supported_points_on_a_drawn_half_ellipse():
+    from hmlv.vision.operators.ellipses import arc_coverage, supported_points
+
+    mask = np.zeros((400, 400), np.uint8)
+    cv2.ellipse(mask, (200, 200), (120, 60), 0, 0, 180, 255, 3)   # the lower half (y > 200)
+    support = mask > 0
+    assert arc_coverage(support, (200, 200), (120, 60), 0.0, 0.0, 180.0) >= 0.98
+    assert arc_coverage(support, (200, 200), (120, 60), 0.0, 180.0, 360.0) <= 0.05
+    assert 0.47 <= arc_coverage(support, (200, 200), (120, 60), 0.0, 0.0, 360.0) <= 0.53
+    pts = supported_points(support, (200, 200), (120, 60), 0.0)
+    assert len(pts) > 100 and (pts[:, 1] >= 196).all()   # the stroke is 3 px thick
+
+
+def test_remove_impulses_clears_salt_and_pepper_but_keeps_thin_strokes():
+    from hmlv.vision.operators.edges import remove_impulses
+
+    img = blank(200, 200, value=140)   # mid grey: salt and pepper both stand out
+    cv2.line(img, (20, 30), (180, 170), 20, 2)          # a 2 px diagonal stroke
+    cv2.circle(img, (100, 60), 30, 20, 2)
+    clean = img.copy()
+    rng = np.random.default_rng(3)
+    noisy = img.copy()
+    ys, xs = rng.integers(0, 200, 400), rng.integers(0, 200, 400)
+    far = np.array([(x - 100) ** 2 + (y - 60) ** 2 > 40**2 and abs((y - 30) - (x - 20) * 140 / 160)
+                    > 8 for x, y in zip(xs, ys, strict=True)])
+    noisy[ys[far], xs[far]] = np.where(rng.random(far.sum()) < 0.5, 0, 255)
+    out = remove_impulses(noisy, threshold=60)
+    assert np.array_equal(out, clean)                    # every impulse away from strokes gone
+    assert np.array_equal(remove_impulses(clean, threshold=60), clean)   # strokes untouched
+    assert not np.array_equal(cv2.medianBlur(clean, 3), clean)   # a median would eat them
+
+
+def test_fit_sectors_full_ellipse_touched_by_tangent_lines():
+    """A cylinder's top ellipse: lines touch it at both ends of its major axis."""
+    from hmlv.vision.extract import extract_layer0
+    from hmlv.vision.presets import load_preset
+
+    img = np.full((400, 500, 3), 245, np.uint8)
+    cv2.ellipse(img, (150, 120), (80, 30), 0, 0, 360, (20, 20, 20), 2)
+    cv2.ellipse(img, (150, 300), (80, 30), 0, 0, 180, (20, 20, 20), 2)
+    cv2.line(img, (70, 120), (70, 300), (20, 20, 20), 2)
+    cv2.line(img, (230, 120), (230, 300), (20, 20, 20), 2)
+    layer0 = extract_layer0(img, load_preset("synthetic"))
+    sectors = sorted(layer0.sectors.values(), key=lambda s: s.center[1])
+    assert len(sectors) == 2
+    top, bottom = sectors
+    assert math.dist(top.center, (150, 120)) <= 2 and top.full
+    assert top.axes == pytest.approx((80, 30), abs=2.5)
+    assert math.dist(bottom.center, (150, 300)) <= 3 and not bottom.full
+    assert 170 <= bottom.extent <= 230   # the sides run along the curve near its ends
+    lines = sorted(layer0.lines.values(), key=lambda ln: ln.p1[0])
+    assert len(lines) == 2
+    for ln, x in zip(lines, (70, 230), strict=True):   # the sides end at the vertices
+        ys = sorted((ln.p1[1], ln.p2[1]))
+        assert abs(ln.p1[0] - x) <= 1.5 and abs(ys[0] - 120) <= 4 and abs(ys[1] - 300) <= 4
+
+
+def test_despeckle_is_harder_only_on_noisy_images():
+    from hmlv.vision.operators.edges import despeckle, remove_impulses
+
+    img = blank(200, 200, value=140)
+    cv2.line(img, (20, 100), (180, 100), 20, 3)
+    clean = img.copy()
+    assert np.array_equal(despeckle(clean, threshold=60), clean)   # nothing to remove
+    noisy = img.copy()
+    noisy[97, 60] = 20                       # pepper stuck to the stroke's top side
+    rng = np.random.default_rng(5)           # and 0.5 % isolated salt far from it
+    ys, xs = rng.integers(0, 80, 200), rng.integers(0, 200, 200)
+    noisy[ys, xs] = 255
+    gentle = remove_impulses(noisy, threshold=60)
+    assert gentle[97, 60] == 20 and (gentle[:80] == 140).all()   # isolated ones only
+    out = despeckle(noisy, threshold=60)
+    # all noise gone; the harder pass may only round off the stroke's one-pixel end caps
+    assert np.array_equal(out[:, 19:182], clean[:, 19:182])
+    assert (out[:, :19] == 140).all() and (out[:, 182:] == 140).all()

@@ -205,6 +205,20 @@ def test_suitable_dist_bw_sectors(dist, off_deg, expected):
 
 
 @pytest.mark.parametrize(
+    "b, off_deg, expected",
+    [
+        (33.0, 90, True),    # round (b >= 0.8 a): wheels side by side, any direction
+        (31.0, 90, False),   # just not round: the displacement must follow the minor axis
+        (31.0, 19, True),
+    ],
+)
+def test_suitable_dist_bw_sectors_round_first_sector_has_no_axis(b, off_deg, expected):
+    r = math.radians(off_deg)
+    other = S(cx=100 * math.sin(r), cy=100 * math.cos(r), a=40.0, b=b)
+    assert ev("suitableDistBwSectors", S(a=40.0, b=b), other) is expected
+
+
+@pytest.mark.parametrize(
     "d, expected", [(14.0, False), (16.0, True), (399.0, True), (401.0, False)]
 )
 def test_sufficient_gap(d, expected):

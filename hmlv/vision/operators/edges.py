@@ -1,11 +1,11 @@
-"""Canny edge detection."""
+"""Canny edge detection, and removal of impulse (salt-and-pepper) noise before it."""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
 
-__all__ = ["canny", "canny_colour"]
+__all__ = ["canny", "canny_colour", "despeckle", "remove_impulses"]
 
 
 def canny(
@@ -70,4 +70,62 @@ def canny_colour(
     for k in range(rgb.shape[2]):
         channel = np.ascontiguousarray(rgb[:, :, k])
         out |= canny(channel, low=low, high=high, aperture=aperture, l2_gradient=l2_gradient)
+    return out
+
+
+def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1) -> np.ndarray:
+    """Replace isolated impulse pixels (salt and pepper) by their 3 x 3 median.
+
+    A pixel is an impulse when it differs from the median of its 3 x 3 neighbourhood by
+    more than ``threshold`` and at most ``max_similar`` of its 8 neighbours lie within
+    ``threshold`` of its own value.  A plain median filter also eats into thin strokes
+    (a 2 px diagonal line has fewer than five dark pixels in some windows); a stroke
+    pixel has at least two similar neighbours along the stroke, so it is kept.
+
+    Parameters
+    ----------
+    grey : ndarray
+        ``uint8[h, w]``.
+    threshold : float
+        Grey-level difference (e.g. 60).
+    max_similar : int
+        Most similar neighbours an impulse may have.
+
+    Returns
+    -------
+    ndarray
+        ``uint8[h, w]``, a copy.
+    """
+    img = grey.astype(np.int16)
+    med = cv2.medianBlur(grey, ksize=3).astype(np.int16)
+    padded = np.pad(img, 1, mode="reflect")
+    h, w = img.shape
+    similar = np.zeros((h, w), dtype=np.int8)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            if dy == 1 and dx == 1:
+                continue
+            similar += np.abs(padded[dy : dy + h, dx : dx + w] - img) <= threshold
+    impulse = (np.abs(img - med) > threshold) & (similar <= max_similar)
+    out = grey.copy()
+    out[impulse] = med[impulse].astype(np.uint8)
+    return out
+
+
+def despeckle(grey: np.ndarray, *, threshold: float, noisy_fraction: float = 0.001) -> np.ndarray:
+    """Remove salt-and-pepper noise, harder when the image turns out to have some.
+
+    First :func:`remove_impulses` with at most one similar neighbour (isolated pixels
+    only).  When that changed at least ``noisy_fraction`` of the pixels, the image is
+    noisy, and impulses stuck to strokes (up to three similar neighbours: a pepper
+    pixel on a stroke's side) are removed as well; a clean drawing is left as it was.
+
+    Returns
+    -------
+    ndarray
+        ``uint8[h, w]``, a copy.
+    """
+    out = remove_impulses(grey, threshold=threshold, max_similar=1)
+    if np.count_nonzero(out != grey) >= noisy_fraction * grey.size:
+        out = remove_impulses(out, threshold=threshold, max_similar=3)
     return out

@@ -27,6 +27,9 @@ __all__ = [
     "lines_on_sectors",
     "ridge_map",
     "chord_segments",
+    "supported_points",
+    "arc_coverage",
+    "snap_to_sectors",
 ]
 
 
@@ -125,7 +128,10 @@ def _fit_points(points: np.ndarray):
     pts = points.astype(np.float32)
     best, best_res = None, np.inf
     for method in (cv2.fitEllipseAMS, cv2.fitEllipseDirect, cv2.fitEllipse):
-        (cx, cy), (w, h), ang = method(pts)
+        try:
+            (cx, cy), (w, h), ang = method(pts)
+        except cv2.error:  # an algebraic fit can fail to converge on degenerate points
+            continue
         a, b = w / 2.0, h / 2.0
         if a < b:
             a, b = b, a
@@ -246,6 +252,9 @@ def fit_sectors(
     join_px: float = 0.5,
     ridge: np.ndarray | None = None,
     split: bool = False,
+    support_px: float = 0.0,
+    min_cover: float = 0.8,
+    support_mask: np.ndarray | None = None,
 ) -> list[Sector]:
     """Elliptical sectors of the connected parts of a binary map.
 
@@ -278,6 +287,22 @@ def fit_sectors(
         Residual limit of a joint fit of two parts.
     split : bool
         Split parts that fit no ellipse (only safe once straight lines are erased).
+    support_px : float
+        With ``ridge`` given and ``support_px > 0``, the arc's extent also counts the
+        points of the fitted ellipse within ``support_px`` of the drawing (see
+        :func:`supported_points`): where a line touching the curve was erased, the
+        curve is still drawn.  Each accepted fit is refined (twice at most) on all
+        ``ridge`` points of ``mask`` within ``support_px`` of it, while the refit is
+        accepted.  A
+        fit is then also rejected when less than
+        ``min_cover`` of the arc its points span lies on the support (so pieces of two
+        different curves are not joined into one ellipse through empty space).
+    min_cover : float
+        See ``support_px``.
+    support_mask : ndarray, optional
+        More drawing to measure support on, as is, besides ``ridge`` grown by
+        ``support_px``: a map of whole strokes (the closed edge band before any
+        erasing), for strokes whose centre line lies between two ridges.
     ridge : ndarray, optional
         Precomputed :func:`ridge_map` of a map that contains ``mask`` (saves a distance
         transform; the centre lines are then those of that map, restricted to ``mask``).
@@ -289,6 +314,16 @@ def fit_sectors(
     """
     limit_rel = max_residual_rel
 
+    support = None
+    if ridge is not None and support_px > 0:
+        r = math.ceil(support_px + 1.0)  # + 1: samples are rounded to pixels
+        disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        support = cv2.dilate(ridge.astype(np.uint8), disk) > 0
+        if support_mask is not None:
+            support |= support_mask > 0
+        ys, xs = np.nonzero(ridge & (mask > 0))  # not on erased lines: they bias the refit
+        ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
+
     def fits(pts: np.ndarray, limit: float | None = None):
         center, (a, b), ang = _fit_points(pts)
         if not np.isfinite([a, b, *center]).all() or not (min_axis_px <= b and a <= max_axis_px):
@@ -296,6 +331,10 @@ def fit_sectors(
         bound = max_residual_px + limit_rel * b if limit is None else limit
         if ellipse_residual(pts, center, (a, b), ang) > bound:
             return None
+        if support is not None:
+            start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
+            if arc_coverage(support, center, (a, b), ang, start, end) < min_cover:
+                return None
         return center, (a, b), ang
 
     def _residual_of(pts: np.ndarray) -> float:
@@ -320,12 +359,107 @@ def fit_sectors(
                 todo.extend((half, depth + 1) for half in _two_means(pts))
             continue
         center, (a, b), ang = fit
+        if support is not None:
+            pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
+            pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
         if end - start < min_extent_deg:
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
+
+
+def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
+    """Sampson distance of each point from an ellipse (see :func:`ellipse_residual`)."""
+    a, b = axes
+    f = _to_frame(points, center, angle)
+    value = (f[:, 0] / a) ** 2 + (f[:, 1] / b) ** 2 - 1.0
+    grad = np.hypot(2.0 * f[:, 0] / a**2, 2.0 * f[:, 1] / b**2)
+    return np.abs(value) / np.maximum(grad, 1e-12)
+
+
+def _refine(pts: np.ndarray, fit, ridge_pts: np.ndarray, tol_px: float, fits, rounds: int = 2):
+    """Refit an ellipse on every centre-line point within ``tol_px`` of it.
+
+    Where lines touching a curve were erased, the fit saw only part of the curve; the
+    drawing's centre line near the fitted ellipse restores the rest.  A refit replaces
+    the fit only when ``fits`` accepts it.
+    """
+    center, (a, b), _ = fit
+    for _ in range(rounds):
+        lo = np.asarray(center) - a - tol_px
+        hi = np.asarray(center) + a + tol_px
+        box = ridge_pts[((ridge_pts >= lo) & (ridge_pts <= hi)).all(axis=1)]
+        if len(box) == 0:
+            break
+        near = box[_point_distance(box, *fit) <= tol_px]
+        if len(near) <= len(pts):
+            break
+        refit = fits(near)
+        if refit is None:
+            break
+        pts, fit = near, refit
+        center, (a, b), _ = fit
+    return pts, fit
+
+
+def supported_points(support: np.ndarray, center, axes, angle: float) -> np.ndarray:
+    """Points of an ellipse that fall on a binary support map.
+
+    The ellipse is sampled about every pixel of its perimeter (at least every degree
+    of the parametric angle); the samples inside the image where ``support`` is true
+    are returned.
+
+    Parameters
+    ----------
+    support : ndarray
+        ``bool[h, w]``.
+    center, axes, angle
+        The ellipse in ``cv2.ellipse``'s convention (semi-axes, degrees).
+
+    Returns
+    -------
+    ndarray
+        ``float64[k, 2]`` points ``x, y``.
+    """
+    a, b = axes
+    n = max(360, math.ceil(2.0 * math.pi * max(a, b)))
+    t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    r = math.radians(angle)
+    c, s = math.cos(r), math.sin(r)
+    x = center[0] + a * np.cos(t) * c - b * np.sin(t) * s
+    y = center[1] + a * np.cos(t) * s + b * np.sin(t) * c
+    xi, yi = np.rint(x).astype(int), np.rint(y).astype(int)
+    h, w = support.shape
+    inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
+    on = np.zeros(n, dtype=bool)
+    on[inside] = support[yi[inside], xi[inside]]
+    return np.stack([x[on], y[on]], axis=1)
+
+
+def arc_coverage(
+    support: np.ndarray, center, axes, angle: float, start: float, end: float
+) -> float:
+    """Fraction of an elliptical arc that lies on a binary support map.
+
+    The arc from ``start`` to ``end`` (parametric degrees, ``cv2.ellipse``'s
+    convention) is sampled about every pixel; returns the fraction of samples inside
+    the image where ``support`` is true (0 for an empty arc).
+    """
+    a, b = axes
+    span = math.radians(max(0.0, end - start))
+    n = max(8, math.ceil(span * max(a, b)))
+    t = math.radians(start) + np.linspace(0.0, span, n)
+    r = math.radians(angle)
+    c, s = math.cos(r), math.sin(r)
+    xi = np.rint(center[0] + a * np.cos(t) * c - b * np.sin(t) * s).astype(int)
+    yi = np.rint(center[1] + a * np.cos(t) * s + b * np.sin(t) * c).astype(int)
+    h, w = support.shape
+    inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
+    if span == 0:
+        return 0.0
+    return float(support[yi[inside], xi[inside]].sum() / n)
 
 
 def _two_means(points: np.ndarray, iterations: int = 8) -> list[np.ndarray]:
@@ -403,6 +537,57 @@ def lines_on_sectors(segments: np.ndarray, sectors: list[Sector], *, tol_px: flo
                 out[i] = True
                 break
     return out
+
+
+def snap_to_sectors(
+    segments: np.ndarray, sectors: list[Sector], *, reach_px: float, tol_px: float
+) -> np.ndarray:
+    """Move segment ends that meet a sector at its major-axis vertex onto that vertex.
+
+    Straight edges joined to a curve at the ends of its major axis (a cylinder's sides,
+    tangent to its end ellipses there) are lengthened along the curve by line
+    detection.  An end within ``reach_px`` of a sector's vertex
+    (:meth:`~hmlv.vision.geometry.Sector.vertices`), with the vertex within ``tol_px``
+    of the segment's line, moves along the line to the vertex's projection (the
+    nearest such vertex wins).  A move that would leave less than half the segment is
+    not made.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]``.
+    sectors : list of Sector
+    reach_px, tol_px : float
+        See above.
+
+    Returns
+    -------
+    ndarray
+        ``float64[n, 4]``, the same segments with snapped ends.
+    """
+    segs = np.array(segments, dtype=np.float64).reshape(-1, 4)
+    if not sectors or not len(segs):
+        return segs
+    vertices = np.vstack([s.vertices() for s in sectors])
+    for i in range(len(segs)):
+        p1, p2 = segs[i, :2].copy(), segs[i, 2:].copy()
+        length = float(np.hypot(*(p2 - p1)))
+        if length <= 0:
+            continue
+        u = (p2 - p1) / length
+        rel = vertices - p1
+        off = np.abs(rel @ np.array([-u[1], u[0]]))
+        t = rel @ u
+        ends = [0.0, length]
+        for k, end in enumerate((p1, p2)):
+            dist = np.hypot(*(vertices - end).T)
+            ok = (dist <= reach_px) & (off <= tol_px)
+            if ok.any():
+                ends[k] = float(t[ok][np.argmin(dist[ok])])
+        if ends[1] - ends[0] >= 0.5 * length:
+            segs[i, :2] = p1 + ends[0] * u
+            segs[i, 2:] = p1 + ends[1] * u
+    return segs
 
 
 def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:

@@ -2,7 +2,9 @@
 
 A drawn edge of some thickness gives several Hough segments (both sides of the
 stroke, pieces split by noise); :func:`merge_segments` joins those that lie on one
-line so that one drawn edge gives one segment.
+line so that one drawn edge gives one segment.  Collinear edges of different shapes
+drawn end to end are one stroke too; :func:`split_at_junctions` adds the pieces
+between the points where other edges end on it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["hough_segments", "merge_segments", "straight_segments"]
+__all__ = ["hough_segments", "merge_segments", "split_at_junctions", "straight_segments"]
 
 
 def hough_segments(
@@ -271,3 +273,68 @@ def _polyfit(x: np.ndarray, y: np.ndarray, degree: int) -> np.ndarray:
         return np.linalg.solve(gram, powers.T @ y)
     except np.linalg.LinAlgError:
         return np.zeros(degree + 1)
+
+
+def split_at_junctions(
+    segments: np.ndarray,
+    *,
+    tol_px: float,
+    min_piece_px: float,
+    tol_rel: float = 0.0,
+    min_angle_deg: float = 30.0,
+) -> np.ndarray:
+    """Add, for each segment, its pieces between the junctions on it.
+
+    A junction on segment ``A`` is where another segment ``B`` ends on it: ``B`` at
+    least ``min_angle_deg`` away from ``A``'s direction, the nearer end of ``B``
+    within ``tol_px + tol_rel * len(B)`` of the crossing point of the two lines, and
+    that point at least ``min_piece_px`` inside both of ``A``'s ends.  Two squares side
+    by side share collinear edges that one stroke draws; the corner where the squares
+    meet is where the other square's side ends.  The segment itself is kept whole (it
+    may be one edge that another edge merely touches) and its pieces between
+    consecutive junctions (and its ends) are added; pieces shorter than
+    ``min_piece_px`` are dropped.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    tol_px, tol_rel, min_piece_px, min_angle_deg : float
+        The junction tolerances (see above).
+
+    Returns
+    -------
+    ndarray
+        ``float64[m, 4]``, ``m >= n``: the input rows first, in order, then the pieces.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if len(segs) < 2:
+        return segs.copy()
+    p, q = segs[:, :2], segs[:, 2:]
+    d = q - p
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.maximum(length, 1e-12)[:, None]
+    sin_min = math.sin(math.radians(min_angle_deg))
+    reach = tol_px + tol_rel * length
+    pieces = []
+    for i in range(len(segs)):
+        if length[i] < 2 * min_piece_px:
+            continue
+        n = np.array([-u[i, 1], u[i, 0]])
+        # crossing of B's line with A's line: p_B + s u_B with (p_B + s u_B - p_A) . n = 0
+        denom = u @ n
+        ok = (np.abs(denom) >= sin_min) & (np.arange(len(segs)) != i) & (length > 0)
+        s_cross = np.where(ok, -((p - p[i]) @ n) / np.where(ok, denom, 1.0), 0.0)
+        cross = p + s_cross[:, None] * u
+        near = np.minimum(np.abs(s_cross), np.abs(s_cross - length))
+        t = (cross - p[i]) @ u[i]
+        hit = ok & (near <= reach) & (t >= min_piece_px) & (t <= length[i] - min_piece_px)
+        if not hit.any():
+            continue
+        cuts = np.unique(np.concatenate([[0.0], np.sort(t[hit]), [length[i]]]))
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if b - a >= min_piece_px:
+                pieces.append(np.concatenate([p[i] + a * u[i], p[i] + b * u[i]]))
+    if not pieces:
+        return segs.copy()
+    return np.vstack([segs, np.array(pieces)])

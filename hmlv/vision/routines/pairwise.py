@@ -276,7 +276,8 @@ def k_suitable_dist_bw_sectors(S, T, tol: Tolerances) -> np.ndarray:
     ``D`` = centre distance, ``a`` = mean major semi-axis: need
     ``cyl_sector_dist_min_rel * a <= D <= cyl_sector_dist_max_rel * a`` and the angle
     between the displacement and the first sector's minor axis at most
-    ``cyl_sector_offaxis_deg``.
+    ``cyl_sector_offaxis_deg``.  A round first sector (minor semi-axis at least
+    ``round_ratio`` times the major, a wheel) has no defined axis: any direction does.
     """
     S, T = _sectors(S, T)
     dx, dy = T[..., 0] - S[..., 0], T[..., 1] - S[..., 1]
@@ -288,7 +289,7 @@ def k_suitable_dist_bw_sectors(S, T, tol: Tolerances) -> np.ndarray:
     return (
         (dist >= tol.cyl_sector_dist_min_rel * a)
         & (dist <= tol.cyl_sector_dist_max_rel * a)
-        & (off_axis <= tol.cyl_sector_offaxis_deg)
+        & ((off_axis <= tol.cyl_sector_offaxis_deg) | _round(S, tol))
     )
 
 
