@@ -1,10 +1,17 @@
-"""Weight-learning times: hmlv against Alchemy's learnwts on the univ example.
+"""Weight-learning times and held-out quality: hmlv against Alchemy's learnwts on univ.
 
-Run: ``python benchmarks/bench_learn.py [--repeat N]``.  Alchemy's figures
-(user+sys CPU seconds) are read from ``../shared/bench/alchemy/TIMINGS.md``;
+Run: ``python benchmarks/bench_learn.py [--repeat N] [--seeds 1,2]``.  Alchemy's
+figures (user+sys CPU seconds) are read from ``../shared/bench/alchemy/TIMINGS.md``;
 hmlv's are CPU seconds of ``hmlv.learn.api.learn`` (compile, ground, learn),
 best of N runs after one warm-up run (numba's compiled kernels are cached).
 BLAS runs single-threaded (these problems are tiny; threads only contend).
+
+The second table scores the learned weights on ``a1-univ-test.db``: the
+conditional log-likelihood of the 24 query atoms averaged over atoms, with
+exact marginals, for Alchemy's learned ``.mln`` and for hmlv's at the default
+seed and the ``--seeds`` given.  ``+ss`` rows use ``sampler="samplesat"``
+(Alchemy's per-iteration SampleSAT-style MC-SAT) instead of persistent chains;
+``dVP+mcsat`` is ``--vp-mcsat`` (expected counts, as Alchemy's ``-dVP``).
 """
 
 from __future__ import annotations
@@ -21,8 +28,25 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-CONFIGS = (("d", "cg"), ("dCG", "cg"), ("dNewton", "dn"), ("dVP", "vp"), ("g", "pll"))
+CONFIGS = (("d", "cg", {}), ("dCG", "cg", {}), ("dNewton", "dn", {}),
+           ("dVP", "vp", {}), ("dVP+mcsat", "vp", {"vp_inference": "mcsat"}), ("g", "pll", {}),
+           ("d+ss", "cg", {"sampler": "samplesat"}), ("dNewton+ss", "dn", {"sampler": "samplesat"}))
 NE = ("advisedBy", "student", "professor")
+TRUE = {"professor(Gail)", "professor(Glen)", "student(Hanna)", "student(Ivy)",
+        "advisedBy(Hanna,Gail)", "advisedBy(Ivy,Glen)"}
+
+
+def test_cll(mln_path: Path) -> float:
+    """Per-atom conditional log-likelihood of the univ test labels (exact marginals)."""
+    import numpy as np
+
+    from hmlv.infer.api import infer
+
+    test_db = SHARED / "alchemy-examples" / "a1-univ-test.db"
+    result = infer(str(mln_path), [str(test_db)], ",".join(NE), method="exact")
+    p = np.clip(result.query_marginals, 1e-4, 1 - 1e-4)
+    label = np.array([a in TRUE for a in result.query_atoms])
+    return float(np.mean(np.where(label, np.log(p), np.log(1 - p))))
 
 
 def alchemy_times() -> dict[str, float]:
@@ -42,29 +66,52 @@ def alchemy_times() -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--seeds", default="1,2", help="extra seeds for the CLL table")
     args = parser.parse_args()
+    import tempfile
+
     from hmlv.learn.api import learn
+    from hmlv.learn.writer import write_learned_mln
 
     mln = SHARED / "alchemy-examples" / "a1-univ.mln"
     train = SHARED / "alchemy-examples" / "a1-univ-train.db"
     if not mln.exists():
         raise SystemExit(f"{mln} is absent: the benchmark needs ../shared")
     reference = alchemy_times()
-    print(f"{'config':8} {'alchemy s':>10} {'hmlv s':>8} {'ratio':>6}  {'iters':>5}  message")
-    for flag, method in CONFIGS:
+    print(f"{'config':11} {'alchemy s':>10} {'hmlv s':>8} {'ratio':>6}  {'iters':>5}  message")
+    for flag, method, extra in CONFIGS:
         ne = () if method == "pll" else NE
-        learn(str(mln), [str(train)], method=method, non_evidence=ne)     # warm-up
+        learn(str(mln), [str(train)], method=method, non_evidence=ne, **extra)     # warm-up
         best, result = float("inf"), None
         for _ in range(args.repeat):
             t0 = time.process_time()
-            result = learn(str(mln), [str(train)], method=method, non_evidence=ne)
+            result = learn(str(mln), [str(train)], method=method, non_evidence=ne, **extra)
             best = min(best, time.process_time() - t0)
-        ref = reference.get(flag)
+        ref = reference.get(flag.split("+")[0])
         ratio = f"{best / ref:6.2f}" if ref else "   n/a"
         ref_text = f"{ref:10.2f}" if ref is not None else f"{'n/a':>10}"
-        print(f"{flag:8} {ref_text} {best:8.2f} {ratio}  {result.n_iter:5d}  {result.message}")
+        print(f"{flag:11} {ref_text} {best:8.2f} {ratio}  {result.n_iter:5d}  {result.message}")
     print("ratio = hmlv / Alchemy (CPU seconds; below 1 is faster).  Alchemy -g takes 0.01 s, "
           "at its timer's resolution.")
+    seeds = [None, *(int(x) for x in args.seeds.split(",") if x.strip())]
+    print()
+    print("test CLL per atom (a1-univ-test.db, exact marginals; higher is better)")
+    print(f"{'config':11} {'alchemy':>8}  " + "  ".join(f"{'seed ' + str(s or 'dflt'):>10}"
+                                                        for s in seeds))
+    with tempfile.TemporaryDirectory() as tmp:
+        for flag, method, extra in CONFIGS:
+            ne = () if method == "pll" else NE
+            alchemy_mln = SHARED / "bench" / "alchemy" / "results" / \
+                f"univ-learned-{flag.split('+')[0]}.mln"
+            ref = f"{test_cll(alchemy_mln):8.4f}" if alchemy_mln.exists() else f"{'n/a':>8}"
+            cells = []
+            for seed in seeds:
+                result = learn(str(mln), [str(train)], method=method, non_evidence=ne,
+                               seed=seed, **extra)
+                out = Path(tmp) / f"{flag}-{seed}.mln"
+                write_learned_mln(out, result.models[0], result)
+                cells.append(f"{test_cll(out):10.4f}")
+            print(f"{flag:11} {ref}  " + "  ".join(cells))
 
 
 if __name__ == "__main__":

@@ -142,7 +142,9 @@ def learnwts_command(ctx):
     -dVP.  Alchemy's flags of spec f.1 by their exact names (-dNumIter, -priorStdDev,
     -noPrior, -noAddUnitClauses, -multipleDatabases, -gMaxIter, -maxSteps, -seed, ...).
     Also: --exact (exact expectations instead of MC-SAT), --vp-mcsat (voted perceptron
-    on MC-SAT counts, as Alchemy's -dVP, instead of MAP counts), --quiet (no progress).
+    on MC-SAT counts, as Alchemy's -dVP, instead of MAP counts), --samplesat (-dCG /
+    -dNewton with Alchemy's per-iteration SampleSAT-style MC-SAT instead of persistent
+    chains), --quiet (no progress).
     """
     # learning makes many tiny matrix products: threaded BLAS only contends (before numpy loads)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

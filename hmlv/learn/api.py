@@ -135,7 +135,7 @@ LEARNWTS_FLAGS: dict[str, str] = {
     "multipleDatabases": "tog", "gMaxIter": "int", "gConvThresh": "float",
     "gNoEqualPredWt": "tog", "seed": "int", "maxSteps": "int", "mwsMaxSteps": "int",
     "dMaxSec": "float", "dMaxMin": "float", "dMaxHour": "float",
-    "-quiet": "flag", "-exact": "flag", "-vp-mcsat": "flag",
+    "-quiet": "flag", "-exact": "flag", "-vp-mcsat": "flag", "-samplesat": "flag",
 }
 
 
@@ -176,6 +176,8 @@ def options_from_flags(flags: dict) -> LearnOptions:
         values["inference"] = "exact"
     if flags.get("-vp-mcsat"):
         values["vp_inference"] = "mcsat"
+    if flags.get("-samplesat"):
+        values["sampler"] = "samplesat"
     seconds = (flags.get("dMaxSec", 0.0) + 60.0 * flags.get("dMaxMin", 0.0)
                + 3600.0 * flags.get("dMaxHour", 0.0))
     if seconds > 0:

@@ -9,7 +9,10 @@ the conditional log-likelihood of the training labels.
 * :class:`ExactEngine` enumerates each connected component of the network
   (components of at most ``max_component`` variables).
 * :class:`MCSatEngine` samples with MC-SAT (:mod:`hmlv.learn.kernels`) on 32
-  persistent chains that continue from one call to the next.
+  persistent chains that continue from one call to the next, or (Alchemy's
+  semantics, ``sampler="samplesat"`` in the options) on one chain whose every
+  step jumps to a WalkSAT solution from a random start, keeping the samples
+  of the last accepted weights when the optimiser comes back to them.
 * :class:`MapEngine` returns the counts of a MAP state (voted perceptron):
   exact per component when components are small, else MaxWalkSAT.
 """
@@ -242,11 +245,17 @@ class MCSatEngine:
     persistent : bool
         Continue the chains between calls (default); otherwise restart them at
         the training labels every call (then ``burn_in`` matters).
+    accumulate : bool
+        A call at exactly the weights of one of the two previous calls adds its
+        samples to that call's instead of replacing them: Alchemy keeps the
+        counts of the last accepted weights when it backtracks to them (or
+        finds no descent step there), so the estimate at those weights improves.
     """
 
     def __init__(self, lnet: LearningNetwork, n_samples: int, rng: np.random.Generator,
                  burn_in: int = 0, sweeps: int = 1, walk_steps: int = 0,
-                 n_chains: int = 32, persistent: bool = True) -> None:
+                 n_chains: int = 32, persistent: bool = True,
+                 accumulate: bool = False) -> None:
         self.lnet = lnet
         self.n_samples = int(n_samples)
         self.rng = rng
@@ -255,6 +264,8 @@ class MCSatEngine:
         self.walk_steps = int(walk_steps)
         self.n_chains = max(1, min(int(n_chains), self.n_samples))
         self.persistent = bool(persistent)
+        self.accumulate = bool(accumulate)
+        self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         net = lnet.network
         self._block_of = np.full(net.n_vars, -1, dtype=np.int64)
         for b in range(net.n_blocks):
@@ -284,10 +295,17 @@ class MCSatEngine:
             self._block_of, net.block_ptr, net.block_vars.astype(np.int64))
             for state, k in zip(self.states, share, strict=True) if k > 0]
         samples = np.concatenate(parts, axis=0)
+        if self.accumulate:
+            w_now = np.array(w, dtype=np.float64, copy=True)
+            for old_w, old_samples in reversed(self._recent):
+                if np.array_equal(old_w, w_now):
+                    samples = np.concatenate([old_samples, samples], axis=0)
+                    break
+            self._recent = [*self._recent[-1:], (w_now, samples)]
         mean = samples.mean(axis=0)
         centered = samples - mean
         return CountStats(mean, centered.var(axis=0), centered=centered,
-                          n_samples=self.n_samples)
+                          n_samples=samples.shape[0])
 
 
 class MapEngine:

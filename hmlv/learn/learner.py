@@ -145,7 +145,17 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
                        out.history, clause_weights, tuple(models), timings)
 
 
+#: WalkSAT flips allowed for the jump of each ``sampler="samplesat"`` step
+SAMPLESAT_WALK_STEPS = 1000
+#: single-flip sweeps after each jump (they make the jump's biased solution closer to uniform)
+SAMPLESAT_SWEEPS = 3
+
+
 def _engine(lnet: LearningNetwork, options: LearnOptions, rng: np.random.Generator):
     if options.inference == "exact":
         return ExactEngine(lnet)
-    return MCSatEngine(lnet, default_samples(options.max_steps, lnet.min_groundings), rng)
+    n_samples = default_samples(options.max_steps, lnet.min_groundings)
+    if options.sampler == "samplesat":
+        return MCSatEngine(lnet, n_samples, rng, n_chains=1, walk_steps=SAMPLESAT_WALK_STEPS,
+                           sweeps=SAMPLESAT_SWEEPS, accumulate=True)
+    return MCSatEngine(lnet, n_samples, rng)

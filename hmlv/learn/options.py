@@ -7,13 +7,16 @@ from dataclasses import dataclass, fields
 
 from hmlv.errors import ConfigError, did_you_mean
 
-__all__ = ["METHODS", "LearnOptions", "DEFAULT_SEED"]
+__all__ = ["METHODS", "SAMPLERS", "LearnOptions", "DEFAULT_SEED"]
 
 #: hmlv method name -> Alchemy flag
 METHODS = {"pll": "-g", "vp": "-dVP", "dn": "-dNewton", "cg": "-dCG"}
 
 #: Alchemy's fixed default seed (``inference.h:74``)
 DEFAULT_SEED = 2350877
+
+#: MC-SAT samplers inside ``-dCG`` / ``-dNewton`` (see ``LearnOptions.sampler``)
+SAMPLERS = ("persistent", "samplesat")
 
 DISC_DEFAULT_STD = 2.0
 GEN_DEFAULT_STD = 100.0
@@ -65,6 +68,15 @@ class LearnOptions:
     vp_inference : str
         ``"map"`` (MaxWalkSAT / exact MAP counts, averaged weights) or ``"mcsat"``
         (expected counts, last iterate: what Alchemy's ``-dVP`` does without ``-infer``).
+    sampler : str
+        MC-SAT estimate of the expected counts for ``"cg"``, ``"dn"`` and
+        ``vp_inference="mcsat"``: ``"persistent"`` (32 chains that continue
+        from one iteration to the next: low gradient noise) or ``"samplesat"``
+        (Alchemy's semantics: one chain whose every step jumps to a WalkSAT
+        solution of the kept clauses from a random start, so each iteration's
+        samples are nearly independent of the last iteration's, and the
+        samples of the last accepted weights are kept and extended when the
+        optimiser backtracks to them).
     """
 
     method: str = "cg"
@@ -90,6 +102,7 @@ class LearnOptions:
     mws_max_steps: int = 100000
     inference: str = "mcsat"
     vp_inference: str = "map"
+    sampler: str = "persistent"
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -107,6 +120,10 @@ class LearnOptions:
                               "expected mcsat or exact")
         if self.vp_inference not in ("map", "mcsat"):
             raise ConfigError(f"unknown vp_inference '{self.vp_inference}'; expected map or mcsat")
+        if self.sampler not in SAMPLERS:
+            raise ConfigError(f"unknown sampler '{self.sampler}'"
+                              f"{did_you_mean(self.sampler, SAMPLERS)}; expected one of "
+                              f"{', '.join(SAMPLERS)}")
         object.__setattr__(self, "non_evidence", tuple(self.non_evidence))
 
     @property
