@@ -182,7 +182,7 @@ def test_burn_in_and_progress():
 def test_max_seconds_stops_sampling_early():
     result = mcsat.run(LOOP, None, mcsat.Options(max_steps=10**9, max_seconds=0.2),
                        np.random.default_rng(0))
-    assert 1 <= result.n_iter < 10**9
+    assert 0 < result.n_iter < 10**9  # stopped by the clock, not by the sample count
     assert not result.converged
 
 
