@@ -27,6 +27,7 @@ import numpy as np
 from hmlv.errors import ConfigError, did_you_mean
 from hmlv.vision.geometry import CornerPair, Geometry, Line, Sector
 from hmlv.vision.routines import composites as C
+from hmlv.vision.routines import composites_vec as V
 from hmlv.vision.routines import pairwise as K
 from hmlv.vision.routines.tolerances import Tolerances
 
@@ -65,6 +66,10 @@ class Routine:
     pairwise: Callable[..., np.ndarray] | None = None
 
 
+# shapes whose rows are their ``points()`` flattened (L-shapes: 3 points, corner squares: 4)
+_POINT_ROWS = ("lstruct", "cpairlstruct", "squarecorners")
+
+
 def as_array(geoms: Sequence[Geometry]) -> np.ndarray:
     """Rows for the vectorised kernels: lines and corner pairs ``[x1, y1, x2, y2]``,
     sectors ``[cx, cy, a, b, angle, start, end]``, corners ``[x, y]``."""
@@ -78,6 +83,8 @@ def as_array(geoms: Sequence[Geometry]) -> np.ndarray:
             rows.append((*g.center, *g.axes, g.angle, g.start, g.end))
         elif g.kind == "corner":
             rows.append(tuple(g.p))
+        elif g.kind in _POINT_ROWS:
+            rows.append(tuple(np.asarray(g.points(), dtype=np.float64).ravel()))
         else:
             raise TypeError(f"no array form for {type(g).__name__}")
     return np.asarray(rows, dtype=np.float64)
@@ -161,13 +168,15 @@ _pair("isPerpendicularCpairs", _CC, K.k_is_perpendicular)
 _pair("suitablelengthCpairs", _CC, K.k_suitable_length)
 _pair("intersectsOrderedCpairs", _CC, K.k_intersects_ordered)
 # layers 3-5
-_plain("cpairLintersects", ("cpairlstruct", "cpairlstruct"), C.cpair_l_intersects)
+_PRIMARY.append(Routine("cpairLintersects", ("cpairlstruct", "cpairlstruct"),
+                        _tol(C.cpair_l_intersects), V.k_two_l_square))
 _plain("isSquare", ("square",), C.is_square)
 _plain("isSquare", ("squarecorners",), C.is_square, extra=True)
 _plain("abutsWheel", ("square", "cylsectors"), C.abuts_wheel)
 _plain("abutsFront", ("trainbody", "square"), C.abuts_front)
 _plain("abutsTop", ("trainbodyfront", "square"), C.abuts_top)
-_plain("isTranslated", ("squarecorners", "lstruct"), C.is_translated)
+_PRIMARY.append(Routine("isTranslated", ("squarecorners", "lstruct"), _tol(C.is_translated),
+                        V.k_is_translated))
 _plain("isTranslated", ("square", "lstruct"), C.is_translated, extra=True)
 _plain("formsCube", ("texture", "cpairlstruct"), lambda tx, cp, tol: C.forms_cube(cp, tx, tol))
 _plain("formsCube", ("cpairlstruct", "texture"), C.forms_cube, extra=True)
