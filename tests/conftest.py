@@ -14,7 +14,8 @@ def shared_path(*parts: str) -> Path:
     """Path inside ``../shared``; skips the calling test when it is absent."""
     path = SHARED.joinpath(*parts)
     if not path.exists():
-        pytest.skip(f"{path} is absent (../shared is only present in the developers' and CI's checkout)")
+        pytest.skip(f"{path} is absent (../shared is only present in the developers' "
+                    "and CI's checkout)")
     return path
 
 
