@@ -119,6 +119,9 @@ def main() -> int:
         r_no = _total(rows[False])
         print(f"  recall with AV {r_av[0] / max(1, r_av[2]):.3f} vs without "
               f"{r_no[0] / max(1, r_no[2]):.3f}")
+        if args.scenes <= 0:
+            print("icub: skipped (--scenes 0)")
+            return 0
         if shutil.which("povray") is None:
             print("icub: skipped (povray is not installed)")
             return 0

@@ -2,8 +2,9 @@
 
 * :class:`Priors` holds the prior knowledge on category and quadrant.
 * :func:`final_map` turns the thresholded object atoms into detections: a
-  candidate whose support is part of another candidate's support is explained
-  by that whole object and dropped; candidates whose boxes overlap (IoU at
+  candidate whose support is part of another candidate's support (or, with
+  constants re-extracted by active vision, mostly part of it, inside its box)
+  is explained by that whole object and dropped; candidates whose boxes overlap (IoU at
   least ``region_iou``) compete for the same region and only the most probable
   label survives (a MAP estimate over the labels of that region).
 * :func:`plan_active_vision` decides where to look harder.
@@ -121,8 +122,7 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Dete
     """
     wholes = []
     for cand in candidates:
-        explained = any(other is not cand and cand.primitives < other.primitives
-                        for other in candidates)
+        explained = any(other is not cand and _explains(other, cand) for other in candidates)
         if not explained:
             wholes.append(cand)
     order = sorted(wholes, key=lambda d: (-d.probability, -len(d.primitives), d.label, d.parts))
@@ -131,6 +131,26 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Dete
         if all(iou(cand.bbox, k.bbox) < region_iou for k in kept):
             kept.append(cand)
     return kept
+
+
+def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
+              min_shared: float = 0.3) -> bool:
+    """Whether ``part`` is a part of the larger object ``whole``.
+
+    Its support is part of the whole's support; or its box lies inside the whole's
+    box and it is built on at least ``min_shared`` of the whole's strokes (after
+    active vision some strokes have several constants, so a part of the whole may use
+    copies the whole does not)."""
+    if part.primitives < whole.primitives:
+        return True
+    if len(whole.primitives) <= len(part.primitives) or not part.primitives:
+        return False
+    shared = len(part.primitives & whole.primitives)
+    if shared < min_shared * len(part.primitives):
+        return False
+    (px, py, pw, ph), (wx, wy, ww, wh) = part.bbox, whole.bbox
+    return (px >= wx - inside_px and py >= wy - inside_px
+            and px + pw <= wx + ww + inside_px and py + ph <= wy + wh + inside_px)
 
 
 def quadrant_box(quadrant: str, size: tuple[int, int]) -> tuple[int, int, int, int]:
