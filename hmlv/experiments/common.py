@@ -213,7 +213,8 @@ def detect_set(folder: Path, truth, model, options, progress: Progress | None = 
         that feed the hierarchy their own evidence).
     time_limit : float, optional
         Seconds an image may take (run in a forked process); a slower image is given up
-        and counts as a failure.  None: no limit, in-process.
+        and counts as a failure.  None: no limit, in-process.  The first image always
+        runs in-process without a limit (its compiled kernels are then shared).
 
     Returns
     -------
@@ -232,7 +233,10 @@ def detect_set(folder: Path, truth, model, options, progress: Progress | None = 
                           else detect(str(path), model, options))
                 return result.to_json()
 
-            found = detections_from_json({"images": [_limited(work, time_limit)]}).images[0]
+            # the first image runs in this process, so that the kernels it compiles are
+            # inherited by the forked children of the others instead of compiled in each
+            limit = None if not images else time_limit
+            found = detections_from_json({"images": [_limited(work, limit)]}).images[0]
             images.append(DetectionImage(entry.image, found.detections))
         except HmlvError as error:
             failures.append((entry.image, str(error).splitlines()[0]))
