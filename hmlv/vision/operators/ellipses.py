@@ -163,49 +163,64 @@ def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.n
     return np.stack([xs, ys], axis=1).astype(np.float64)
 
 
-def _near(p: np.ndarray, q: np.ndarray) -> bool:
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    qlo, qhi = q.min(axis=0), q.max(axis=0)
-    reach = np.linalg.norm(hi - lo) + np.linalg.norm(qhi - qlo)
-    return bool(np.linalg.norm((lo + hi) / 2 - (qlo + qhi) / 2) <= reach)
-
-
 def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
-    """Agglomerate curve pieces, best joint fit first (see :func:`fit_sectors`)."""
+    """Agglomerate curve pieces, best joint fit first (see :func:`fit_sectors`).
+
+    The joint residuals live in a matrix (``inf`` for pairs that are not near or do
+    not fit); a join deletes the two rows and adds one for the joined piece, so each
+    pair is fitted once and every step is one ``argmin`` (the first minimum in
+    row-major order, as a scan over the pairs ``i < j`` would pick).
+    """
     clusters = [q for q in pieces]
     res = [residual_of(q) for q in clusters]
-    cache: dict[tuple[int, int], float] = {}
-    ids = list(range(len(clusters)))
-    next_id = len(clusters)
+
+    def box(q: np.ndarray) -> tuple[float, float, float, float]:
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        mid = (lo + hi) / 2
+        return float(mid[0]), float(mid[1]), float(np.linalg.norm(hi - lo)), 0.0
+
+    def near(i: int, others: np.ndarray) -> np.ndarray:
+        # near: box centres within the sum of the two box diagonals
+        b = boxes[others]
+        gap = np.hypot(b[:, 0] - boxes[i, 0], b[:, 1] - boxes[i, 1])
+        return gap <= b[:, 2] + boxes[i, 2]
 
     def joint_residual(i: int, j: int) -> float:
-        key = (min(ids[i], ids[j]), max(ids[i], ids[j]))
-        if key not in cache:
-            if not _near(clusters[i], clusters[j]):
-                cache[key] = np.inf
-            else:
-                joint = np.vstack([clusters[i], clusters[j]])
-                limit = join_px + 1.5 * min(res[i], res[j])
-                cache[key] = residual_of(joint) if fits(joint, limit) is not None else np.inf
-        return cache[key]
+        joint = np.vstack([clusters[i], clusters[j]])
+        limit = join_px + 1.5 * min(res[i], res[j])
+        if fits(joint, limit) is None:
+            return np.inf
+        r = residual_of(joint)
+        return r if r == r else np.inf   # a NaN residual is never the best join
 
+    n = len(clusters)
+    boxes = np.array([box(q) for q in clusters]).reshape(n, 4)
+    table = np.full((n, n), np.inf)
+    for i in range(n):
+        later = np.arange(i + 1, n)
+        for j in later[near(i, later)].tolist():
+            table[i, j] = joint_residual(i, j)
     while len(clusters) > 1:
-        best, pair = np.inf, None
-        for i in range(len(clusters)):
-            for j in range(i + 1, len(clusters)):
-                r = joint_residual(i, j)
-                if r < best:
-                    best, pair = r, (i, j)
-        if pair is None:
+        flat = int(np.argmin(table))
+        i, j = divmod(flat, len(clusters))
+        if not np.isfinite(table[i, j]):
             break
-        i, j = pair
         joint = np.vstack([clusters[i], clusters[j]])
         for k in (j, i):
-            del clusters[k], res[k], ids[k]
+            del clusters[k], res[k]
+        keep = np.ones(len(table), dtype=bool)
+        keep[[i, j]] = False
+        table = table[keep][:, keep]
         clusters.append(joint)
         res.append(residual_of(joint))
-        ids.append(next_id)
-        next_id += 1
+        boxes = np.vstack([boxes[keep], box(joint)])
+        m = len(clusters)
+        grown = np.full((m, m), np.inf)
+        grown[: m - 1, : m - 1] = table
+        earlier = np.arange(m - 1)
+        for k in earlier[near(m - 1, earlier)].tolist():
+            grown[k, m - 1] = joint_residual(k, m - 1)
+        table = grown
     return clusters
 
 
