@@ -4,9 +4,10 @@
 * :func:`final_map` turns the thresholded object atoms into detections: a
   candidate whose support is part of another candidate's support (or, with
   constants re-extracted by active vision, mostly part of it, inside its box)
-  is explained by that whole object and dropped; candidates whose boxes overlap (IoU at
-  least ``region_iou``) compete for the same region and only the most probable
-  label survives (a MAP estimate over the labels of that region).
+  is explained by that whole object and dropped; candidates whose boxes
+  overlap (IoU at least ``region_iou``), or of one label built on a common part,
+  compete for the same region and only the most probable survives (a MAP estimate
+  over the labels of that region).
 * :func:`plan_active_vision` decides where to look harder.
 """
 
@@ -105,7 +106,8 @@ def parse_quadrant_prior(text: str) -> dict[str, float]:
     return out
 
 
-def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Detection]:
+def final_map(candidates: list[Detection], region_iou: float = 0.5,
+              share: float | None = 0.5) -> list[Detection]:
     """The final decision: drop explained parts, then MAP over labels per region.
 
     Parameters
@@ -114,6 +116,11 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Dete
         Object atoms that passed the interface threshold.
     region_iou : float
         Boxes overlapping at least this much compete for the same region.
+    share : float or None
+        Candidates of one label built on a common part (the same square of corners,
+        say) or sharing at least this fraction of the smaller one's layer-0
+        constants also compete for the same region, whatever their IoU: a stroke
+        belongs to one object.  ``None``: boxes alone decide.
 
     Returns
     -------
@@ -125,12 +132,25 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5) -> list[Dete
         explained = any(other is not cand and _explains(other, cand) for other in candidates)
         if not explained:
             wholes.append(cand)
-    order = sorted(wholes, key=lambda d: (-d.probability, -len(d.primitives), d.label, d.parts))
+    order = sorted(wholes, key=lambda d: (-d.probability, -len(d.primitives),
+                                          -d.bbox[2] * d.bbox[3], d.label, d.parts))
     kept: list[Detection] = []
     for cand in order:
-        if all(iou(cand.bbox, k.bbox) < region_iou for k in kept):
+        if all(iou(cand.bbox, k.bbox) < region_iou and not _shares(k, cand, share)
+               for k in kept):
             kept.append(cand)
     return kept
+
+
+def _shares(a: Detection, b: Detection, fraction: float | None) -> bool:
+    """Whether two candidates of one label use a common part or at least ``fraction``
+    of the smaller one's primitives."""
+    if fraction is None or a.label != b.label:
+        return False
+    if set(a.parts) & set(b.parts):
+        return True
+    small = min(len(a.primitives), len(b.primitives))
+    return small > 0 and len(a.primitives & b.primitives) >= fraction * small
 
 
 def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,

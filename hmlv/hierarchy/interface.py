@@ -13,7 +13,8 @@ import numpy as np
 
 from hmlv.errors import ConfigError
 
-__all__ = ["InterfaceRule", "threshold_value", "select", "probability_to_weight"]
+__all__ = ["InterfaceRule", "threshold_value", "select", "region_labels",
+           "probability_to_weight"]
 
 
 @dataclass(frozen=True)
@@ -32,8 +33,9 @@ class InterfaceRule:
         own (default) or all outputs of the layer together.
     max_parts : int or None
         hmlv's guard against combinatorial growth: at most this many atoms of one
-        query predicate are propagated per layer, the most probable first (ties in
-        candidate order).  ``None``: no limit (the thesis's rule alone).
+        query predicate are propagated per layer (per region when :func:`select`
+        is given regions), the most probable first (ties in candidate order).
+        ``None``: no limit (the thesis's rule alone).
     """
 
     factor: float = 0.75
@@ -67,14 +69,20 @@ def threshold_value(probabilities: np.ndarray, factor: float = 0.75) -> float:
     return float(round(factor * (p.max() - p.mean()), 12))
 
 
-def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | None = None
-           ) -> np.ndarray:
+def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | None = None,
+           regions: np.ndarray | None = None) -> np.ndarray:
     """Boolean mask of the outputs the interface function propagates (eq. 3.7).
 
     An output is kept when ``p >= thresh`` and ``p >= rule.min_probability``,
     ``thresh`` being computed over the output's group (``groups`` holds one
     label per output, e.g. its predicate; ``None`` or ``scope="layer"``: one
     group).
+
+    ``regions`` (one integer label per output, e.g. from :func:`region_labels`)
+    makes ``rule.max_parts`` a cap per region instead of per image: equally
+    probable outputs (all corner pairs have one marginal) are otherwise cut in
+    grounding order, so the objects grounded first take the whole cap and a later
+    object loses its parts.  ``None``: one region.
     """
     p = np.asarray(probabilities, dtype=np.float64)
     keep = np.zeros(p.shape, dtype=bool)
@@ -88,12 +96,34 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
         members = labels == g
         thresh = threshold_value(p[members], rule.factor)
         keep[members] = (p[members] >= thresh) & (p[members] >= rule.min_probability)
-        if rule.max_parts is not None:
-            kept = np.flatnonzero(keep & members)
+        if rule.max_parts is None:
+            continue
+        cells = np.zeros(p.shape, dtype=np.int64) if regions is None else np.asarray(regions)
+        for cell in np.unique(cells[members]):
+            kept = np.flatnonzero(keep & members & (cells == cell))
             if len(kept) > rule.max_parts:
                 order = kept[np.argsort(-p[kept], kind="stable")]
                 keep[order[rule.max_parts:]] = False
     return keep
+
+
+def region_labels(boxes, cell: float) -> np.ndarray:
+    """One label per box ``(x, y, w, h)``: the ``cell``-pixel grid cell of its centre.
+
+    Examples
+    --------
+    >>> region_labels([(0, 0, 10, 10), (60, 0, 10, 10), (5, 5, 2, 2)], 50).tolist()
+    [0, 1, 0]
+    """
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if cell <= 0:
+        raise ConfigError(f"region cell must be > 0, not {cell}")
+    if not len(b):
+        return np.zeros(0, dtype=np.int64)
+    cx = np.floor((b[:, 0] + b[:, 2] / 2.0) / cell).astype(np.int64)
+    cy = np.floor((b[:, 1] + b[:, 3] / 2.0) / cell).astype(np.int64)
+    _, labels = np.unique(np.stack([cy, cx], axis=1), axis=0, return_inverse=True)
+    return labels.reshape(-1).astype(np.int64)
 
 
 def probability_to_weight(probabilities, bound: float = 16.0) -> np.ndarray:

@@ -50,7 +50,7 @@ def fresh(tmp_path_factory):
     if shutil.which("povray") is None:
         pytest.skip("povray is not installed: no fresh renders")
     out = tmp_path_factory.mktemp("icub") / "r"
-    result = CliRunner().invoke(main, ["render", str(out), "--set", "icub", "-n", "1",
+    result = CliRunner().invoke(main, ["render", str(out), "--set", "icub", "-n", "3",
                                        "--seed", "4242"])
     assert result.exit_code == 0, result.output
     return _run(out)
@@ -88,8 +88,20 @@ def test_fresh_render_spheres_found_in_every_view_and_never_on_cubes(fresh):
                 assert _matches(d, entry["objects"]), (entry["image"], d.bbox)
 
 
-@pytest.mark.xfail(reason="issue 6: cube recall on fresh renders is about 0.5 per view "
-                          "(corner pairs capped at max_parts with tied marginals)", strict=False)
+@pytest.mark.xfail(reason="issue 6: cube recall on fresh renders is about 0.6 per view: "
+                          "tied corner pairs are capped at max_parts per image in grounding "
+                          "order, so the cubes grounded last lose their parts", strict=False)
+def test_fresh_render_every_cube_found_in_each_view(fresh):
+    """Thesis Table 4.5's goal: every cube of every view (3 scenes x 3 views)."""
+    missed = [(e["image"], o["bbox"]) for e, r in fresh for o in e["objects"]
+              if o["label"] == "cube" and not _found(o, r.detections)]
+    assert any(o["label"] == "cube" for e, _ in fresh for o in e["objects"])
+    assert not missed
+
+
+@pytest.mark.xfail(reason="issue 6: per-object cube accuracy is 0.7-0.8 on fresh seeds "
+                          "(passes on this fixture's seed; corner pairs capped at max_parts "
+                          "with tied marginals)", strict=False)
 def test_fresh_render_every_object_found_in_some_view(fresh):
     """Thesis Table 4.6: an object counts when any of the three views detects it."""
     n = len(fresh[0][0]["objects"])
