@@ -66,6 +66,22 @@ class SourceSpan:
     end_column: int | None = None
     source_line: str | None = None
 
+    @classmethod
+    def at_offset(cls, path: str, text: str, pos: int, length: int = 1) -> SourceSpan:
+        r"""The span of ``length`` characters at character offset ``pos`` of ``text``.
+
+        Examples
+        --------
+        >>> SourceSpan.at_offset("f.json", 'a\n  "x"', 4, 3)
+        SourceSpan(path='f.json', line=2, column=3, end_column=6, source_line='  "x"')
+        """
+        pos = max(0, min(pos, len(text)))
+        start = text.rfind("\n", 0, pos) + 1
+        end = text.find("\n", pos)
+        column = pos - start + 1
+        return cls(path, text.count("\n", 0, pos) + 1, column, column + max(1, length),
+                   text[start: end if end >= 0 else len(text)])
+
     def location(self) -> str:
         """Return ``path:line:column``."""
         return f"{self.path}:{self.line}:{self.column}"

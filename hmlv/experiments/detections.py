@@ -110,15 +110,7 @@ def read_detections(path: str | os.PathLike) -> DetectionSet:
     return detections_from_json(data, name, text)
 
 
-def span_at(name: str, text: str, pos: int, length: int = 1) -> SourceSpan:
-    """The :class:`SourceSpan` of character offset ``pos`` of ``text``."""
-    pos = max(0, min(pos, len(text)))
-    line = text.count("\n", 0, pos) + 1
-    start = text.rfind("\n", 0, pos) + 1
-    end = text.find("\n", pos)
-    column = pos - start + 1
-    source = text[start: end if end >= 0 else len(text)]
-    return SourceSpan(name, line, column, column + max(1, length), source)
+span_at = SourceSpan.at_offset
 
 
 class _Where:

@@ -225,14 +225,7 @@ def read_truth(path: str | os.PathLike) -> TruthSet:
     return _parse(data, name, text)
 
 
-def _span(name: str, text: str, pos: int, length: int = 1) -> SourceSpan:
-    pos = max(0, min(pos, len(text)))
-    line = text.count("\n", 0, pos) + 1
-    start = text.rfind("\n", 0, pos) + 1
-    end = text.find("\n", pos)
-    source = text[start : end if end >= 0 else len(text)]
-    column = pos - start + 1
-    return SourceSpan(name, line, column, column + max(1, length), source)
+_span = SourceSpan.at_offset
 
 
 class _Locator:
