@@ -253,30 +253,30 @@ class _TwoSegments(Geometry):
         return np.array([e1, v, e2, e1 + e2 - v])
 
 
+class _TwoLines(_TwoSegments):
+    """Two segments given as lines ``l1`` and ``l2`` (fields of the subclass)."""
+
+    def segments(self):
+        """The two lines as endpoint pairs."""
+        return (self.l1.p1, self.l1.p2), (self.l2.p1, self.l2.p2)
+
+
 @dataclass(frozen=True)
-class LStruct(_TwoSegments):
+class LStruct(_TwoLines):
     """An L-structure: two lines meeting at a right angle."""
 
     l1: Line
     l2: Line
     kind = "lstruct"
 
-    def segments(self):
-        """The two lines as endpoint pairs."""
-        return (self.l1.p1, self.l1.p2), (self.l2.p1, self.l2.p2)
-
 
 @dataclass(frozen=True)
-class TriangleTwoSides(_TwoSegments):
+class TriangleTwoSides(_TwoLines):
     """Two sides of a triangle meeting at the apex (:attr:`vertex`); ``ends`` are the base ends."""
 
     l1: Line
     l2: Line
     kind = "triangletwosides"
-
-    def segments(self):
-        """The two lines as endpoint pairs."""
-        return (self.l1.p1, self.l1.p2), (self.l2.p1, self.l2.p2)
 
 
 @dataclass(frozen=True)
