@@ -111,21 +111,26 @@ def query_map_state(network: GroundNetwork, state: np.ndarray | None) -> np.ndar
     if state is not None and inside.any():
         out[inside] = np.asarray(state)[network.query_var[inside]] > 0
     if network.query_value is not None:
-        values = network.query_value
-        seen = set()
-        for i in np.flatnonzero(~inside & (values > 0) & (values < 0.5)).tolist():
-            # a member of an untouched block of k atoms (value 1/k): one per block is true
-            key = _block_key(network, int(network.query_atoms[i]))
-            if key not in seen:
-                seen.add(key)
-                out[i] = 1
+        # a member of an untouched block of k unknown atoms has value 1/k (k = 1 and 2
+        # included, so not told apart by value from a free atom's 0.5): one per block is
+        # true, as Alchemy's start state makes one member of every block true
+        offsets = network.atoms.offsets
+        preds = np.searchsorted(offsets, network.query_atoms, side="right") - 1
+        candidate = ~inside & (network.query_value > 0)
+        for p in np.unique(preds[candidate]).tolist():
+            pred = network.model.predicates[p]
+            if not pred.has_block:
+                continue
+            where = np.flatnonzero(candidate & (preds == p))
+            shape = network.atoms.shapes[p]
+            args = np.unravel_index(network.query_atoms[where] - offsets[p], shape)
+            keep = [k for k, u in enumerate(pred.unique) if not u]
+            key = (np.ravel_multi_index(tuple(args[k] for k in keep),
+                                        tuple(shape[k] for k in keep))
+                   if keep else np.zeros(len(where), dtype=np.int64))
+            _, first = np.unique(key, return_index=True)
+            out[where[first]] = 1
     return out
-
-
-def _block_key(network: GroundNetwork, atom: int) -> tuple:
-    p, args = network.atoms.decode_one(atom)
-    pred = network.model.predicates[p]
-    return (p,) + tuple(a for a, u in zip(args, pred.unique, strict=True) if not u)
 
 
 def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str = "bp", *,

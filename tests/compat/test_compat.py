@@ -5,7 +5,8 @@ Per case and method, ``EXPECT`` says what hmlv must do:
 * ``alchemy``: BP marginals within 0.01 of ``expected.bp.result`` (every atom Alchemy
   prints, hmlv prints); MC-SAT with ``-maxSteps 10000`` within 0.03 of
   ``expected.ms-long.result``; MAP never a state of lower total weight than Alchemy's,
-  and the same true atoms in at least 90% of the cases;
+  and in every case the same true atoms among those that all optimal states agree on
+  (the others are ties that Alchemy settles with its random start state);
 * ``skip Qn``/``skip Un``/``accept``: hmlv's own answer is checked against exact
   enumeration (``-exact``);
 * ``reject``: a located error and exit status 2.
@@ -119,10 +120,11 @@ def _alchemy_map_cost(run, alchemy_true: set[str]) -> tuple[float, int]:
     return score_state(net, state)
 
 
-def test_map_matches_alchemy(tmp_path, monkeypatch):
+def test_map_matches_alchemy(tmp_path, monkeypatch, record_property):
     _require_shared()
     cases = cases_with("map", "alchemy")
     same = 0
+    identical = []
     for case in cases:
         run, got = run_case(case, ["-m"], tmp_path, monkeypatch)
         want = read_result(COMPAT / case / "expected.map.result")
@@ -130,10 +132,17 @@ def test_map_matches_alchemy(tmp_path, monkeypatch):
         assert run.result.hard_violated == 0 or broken >= run.result.hard_violated, case
         assert run.result.unsat_weight <= cost + 1e-6, f"{case}: hmlv's MAP state is worse"
         # atoms on which optimal states disagree (ties, free atoms) are arbitrary in
-        # Alchemy's MAP; compare the atoms that every optimal state agrees on
+        # Alchemy's MAP: it prints its random start state (random() % 2 per atom, seed
+        # 2350877; logic/variablestate.h:396) after the few flips that reach cost 0.
+        # Compare the atoms that every optimal state agrees on
         decided = _decided_atoms(run.network)
         same += set(got) & decided == set(want) & decided
-    assert same >= 0.9 * len(cases), f"same true atoms in {same} of {len(cases)} cases"
+        if set(got) == set(want):
+            identical.append(case)
+    record_property("map_same_decided_atoms", f"{same}/{len(cases)}")
+    record_property("map_identical_lists", f"{len(identical)}/{len(cases)}")
+    assert same == len(cases), (f"same decided true atoms in {same} of {len(cases)} cases "
+                                f"(identical lists in {len(identical)})")
 
 
 def _decided_atoms(net) -> set[str]:
