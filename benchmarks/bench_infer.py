@@ -14,7 +14,11 @@ Runs ``hmlv infer`` on ``../shared/bench/problems/smokers-N`` with ``-bp``,
 It prints both CPU figures beside Alchemy's (``TIMINGS.md``,
 ``TIMINGS-large.md``, ``layer1/ALCHEMY.md``) as ratios, hmlv's peak RSS (cold
 run), the largest difference of hmlv's marginals from Alchemy's result files,
-and the 1-minute load average when the row was measured (the machine is shared).
+the work done (``iters``: BP iterations, ``+`` when BP stopped at convergence --
+Alchemy always runs ``-maxSteps``; MC-SAT samples; MaxWalkSAT flips) and, for BP,
+the wall microseconds of one iteration per ground clause (``us/it/cl``: flat
+when the cost per iteration grows linearly), and the 1-minute load average when
+the row was measured (the machine is shared).
 
 Usage::
 
@@ -96,8 +100,9 @@ def run_hmlv(args: list[str], cwd: Path) -> tuple[float, float, str]:
     return cpu, rss, proc.stderr.strip()
 
 
-def run_in_process(args: list[str], cwd: Path) -> float:
-    """CPU seconds of one ``hmlv infer`` run through the Python API in this process."""
+def run_in_process(args: list[str], cwd: Path) -> tuple[float, object]:
+    """CPU seconds of one ``hmlv infer`` run through the Python API in this process,
+    and what the run returned (a ``CommandRun``)."""
     from hmlv.infer.api import run_infer_command
     from hmlv.infer.options import parse_alchemy_args
 
@@ -107,10 +112,27 @@ def run_in_process(args: list[str], cwd: Path) -> float:
     try:
         start = time.process_time()
         with contextlib.redirect_stderr(io.StringIO()):
-            run_infer_command(flags)
-        return time.process_time() - start
+            run = run_infer_command(flags)
+        return time.process_time() - start, run
     finally:
         os.chdir(here)
+
+
+def work(run) -> tuple[str, str]:
+    """(iterations, inference microseconds per iteration per ground clause) of a run.
+
+    Iterations are ``InferenceResult.n_iter`` (BP: iterations, with ``+`` when it
+    stopped at convergence before ``-maxSteps``; MC-SAT: samples; MaxWalkSAT: flips).
+    The per-iteration figure (BP only) is wall time of the inference step alone.
+    """
+    res, net = run.result, run.network
+    if res.n_iter is None:
+        return "-", "-"
+    iters = f"{res.n_iter}{'+' if res.method == 'bp' and res.converged else ''}"
+    if res.method != "bp" or not res.n_iter or not net.n_clauses:
+        return iters, "-"
+    per = res.timings.get("infer", 0.0) / res.n_iter / net.n_clauses * 1e6
+    return iters, f"{per:.3f}"
 
 
 def load() -> str:
@@ -172,14 +194,15 @@ def main(argv=None) -> int:
               "one CLI process, inproc = one API call after warm-up; ratio = hmlv/Alchemy)")
         print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
               f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'BP maxdiff':>12} "
-              f"{'load':>5}  ground atoms/clauses")
+              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses")
         for n in [int(x) for x in opts.sizes.split(",") if x]:
             for method in [m for m in opts.methods.split(",") if m]:
                 out = tmp / f"s{n}.{method}.result"
                 args = ["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r", str(out),
                         "-q", "Smokes,Cancer", FLAG[method]]
                 cpu, rss, err = run_hmlv(args, problems)
-                inproc = run_in_process(args, problems)
+                inproc, run = run_in_process(args, problems)
+                iters, per = work(run)
                 a = ref.get((n, method), {})
                 diff = ""
                 if method == "bp":
@@ -190,13 +213,13 @@ def main(argv=None) -> int:
                 size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
                 print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
                       f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
-                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {load():>5}  {size}",
-                      flush=True)
+                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {iters:>8} {per:>8} "
+                      f"{load():>5}  {size}", flush=True)
         print()
         print("layer1-N: hmlv infer -q lstructure (Alchemy grounds every pair)")
         print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
               f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'maxdiff':>12} "
-              f"{'load':>5}  ground atoms/clauses")
+              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses")
         layer_dir = problems / "layer1"
         for n in [int(x) for x in opts.layers.split(",") if x]:
             for method in ("bp", "ms"):
@@ -204,7 +227,8 @@ def main(argv=None) -> int:
                 args = ["-i", f"layer1-{n}.mln", "-e", f"layer1-{n}.db", "-r", str(out),
                         "-q", "lstructure", FLAG[method]]
                 cpu, rss, err = run_hmlv(args, layer_dir)
-                inproc = run_in_process(args, layer_dir)
+                inproc, run = run_in_process(args, layer_dir)
+                iters, per = work(run)
                 a = layer_ref.get((n, method), {})
                 want = read_result(alchemy / "results" / "layer1" / f"layer1-{n}.{method}.result")
                 d, k = max_diff(read_result(out), want)
@@ -213,8 +237,8 @@ def main(argv=None) -> int:
                 size = f"{sizes.group(1)}/{sizes.group(2)}" if sizes else ""
                 print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
                       f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
-                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {load():>5}  {size}",
-                      flush=True)
+                      f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {iters:>8} {per:>8} "
+                      f"{load():>5}  {size}", flush=True)
     return 0
 
 

@@ -54,7 +54,7 @@ def _local_ids(literal: Literal, shape: tuple[int, ...], bound: Bindings, n: int
             cols.append(bound[arg.index])
         else:
             cols.append(np.full(n, arg.index, dtype=np.int64))
-    return np.ravel_multi_index(tuple(cols), shape).astype(np.int64)
+    return np.ravel_multi_index(tuple(cols), shape).astype(np.int64, copy=False)
 
 
 def _satisfied(model: CompiledModel, world: World, literal: Literal, bound: Bindings,
@@ -93,7 +93,8 @@ def _driver_table(world: World, literal: Literal) -> Bindings | None:
             first[arg.index] = pos
     if not first:
         return {} if not keep.any() else None
-    return {v: np.ascontiguousarray(cols[pos][keep]).astype(np.int64) for v, pos in first.items()}
+    return {v: np.ascontiguousarray(cols[pos][keep]).astype(np.int64, copy=False)
+            for v, pos in first.items()}
 
 
 def ground_clause(model: CompiledModel, world: World, clause: Clause, guard: MemoryGuard,
@@ -175,9 +176,11 @@ def ground_clause(model: CompiledModel, world: World, clause: Clause, guard: Mem
         return ClauseGroundings(np.zeros((0, len(pred_cols)), np.int64), n if not pred_cols else 0,
                                 candidates)
     if len(all_vars) > 1:
-        order = np.lexsort([bound[v] for v in sorted(all_vars, reverse=True)])
-        bound = select(bound, order)
+        order = _lexicographic_order(bound, sorted(all_vars), sizes)
+        if order is not None:
+            bound = select(bound, order)
     codes = np.full((n, len(pred_cols)), -1, dtype=np.int64)
+    has_unknown = np.zeros(n, dtype=bool)
     for c, j in enumerate(pred_cols):
         lit = literals[j]
         pt = world.truth(lit)
@@ -186,11 +189,33 @@ def ground_clause(model: CompiledModel, world: World, clause: Clause, guard: Mem
         if not unknown.any():
             continue
         p = _pred_index(model, lit.predicate)
-        gid = local + int(world.atoms.offsets[p])
-        codes[unknown, c] = 2 * gid[unknown] + (0 if lit.positive else 1)
-    has_unknown = (codes >= 0).any(axis=1)
-    violated = int(n - has_unknown.sum())
+        # literal code 2 * global id + negated, only where the atom is unknown
+        code = local * 2
+        code += 2 * int(world.atoms.offsets[p]) + (0 if lit.positive else 1)
+        codes[:, c] = np.where(unknown, code, -1)
+        has_unknown |= unknown
+    violated = int(n - np.count_nonzero(has_unknown))
+    if violated == 0:
+        return ClauseGroundings(codes, 0, candidates)
     return ClauseGroundings(codes[has_unknown], violated, candidates)
+
+
+def _lexicographic_order(bound, variables: list[int], sizes: dict[int, int]
+                         ) -> np.ndarray | None:
+    """The stable order sorting the rows by ``variables`` (first one first);
+    ``None`` when they are sorted already (as expansions leave them)."""
+    total = 1.0
+    for v in variables:
+        total *= max(sizes[v], 1)
+    if total >= 2.0 ** 62:
+        return np.lexsort([bound[v] for v in reversed(variables)])
+    key = bound[variables[0]].astype(np.int64, copy=True)
+    for v in variables[1:]:
+        key *= sizes[v]
+        key += bound[v]
+    if len(key) < 2 or bool((key[1:] >= key[:-1]).all()):
+        return None
+    return np.argsort(key, kind="stable")
 
 
 def _pred_index(model: CompiledModel, name: str) -> int:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import operator
-import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -158,47 +156,6 @@ def _signed(db: Database, line: int, col: int) -> bool:
     return col <= len(text) and text[col - 1] in "!?"
 
 
-#: per thread, while :func:`compile_program` runs: id(atoms) -> (atoms, their grouping),
-#: so that the constants pass and the evidence pass group each file once
-_MEMO = threading.local()
-
-
-def _by_predicate(atoms) -> dict[str, tuple[np.ndarray, tuple, tuple]]:
-    """Atoms grouped by predicate (first-appearance order) without a Python loop per atom.
-
-    Each value is ``(positions in atoms, argument tuples, truth values)``.
-    """
-    memo = getattr(_MEMO, "groups", None)
-    if memo is not None:
-        found = memo.get(id(atoms))
-        if found is not None and found[0] is atoms:
-            return found[1]
-    groups = _group_atoms(atoms)
-    if memo is not None:
-        memo[id(atoms)] = (atoms, groups)
-    return groups
-
-
-def _group_atoms(atoms) -> dict[str, tuple[np.ndarray, tuple, tuple]]:
-    if not atoms:
-        return {}
-    names, args, truths = (tuple(map(operator.itemgetter(k), atoms)) for k in range(3))
-    code_of = {name: i for i, name in enumerate(dict.fromkeys(names))}
-    if len(code_of) == 1:
-        return {names[0]: (np.arange(len(names)), args, truths)}
-    codes = np.fromiter(map(code_of.__getitem__, names), dtype=np.int64, count=len(names))
-    out = {}
-    for name, code in code_of.items():
-        pos = np.flatnonzero(codes == code)
-        out[name] = (pos, _take(args, pos), _take(truths, pos))
-    return out
-
-
-def _take(seq: tuple, pos: np.ndarray) -> tuple:
-    picked = pos.tolist()
-    return (seq[picked[0]],) if len(picked) == 1 else operator.itemgetter(*picked)(seq)
-
-
 def _add_db_constants_fast(table: DomainTable, db: Database, prep: _Prepared) -> bool:
     """:func:`_add_db_constants` by whole columns; ``False`` (nothing done) when a line
     needs the general path's checks (functions, unknown predicate, wrong arity).
@@ -208,34 +165,47 @@ def _add_db_constants_fast(table: DomainTable, db: Database, prep: _Prepared) ->
     """
     if db.functions:
         return False
-    groups = _by_predicate(db.atoms)
-    for name, (_pos, args, _truth) in groups.items():
+    columns = db.columns
+    if columns is None:
+        return False
+    for name, pc in columns.predicates.items():
         types = prep.pred_types.get(name)
-        if types is None or set(map(len, args)) != {len(types)}:
+        if types is None or pc.arity != len(types):
             return False
-    pending = []  # (position of the first appearance, type, constant, atom index)
-    for name, (pos, args, _truth) in groups.items():
-        types = prep.pred_types[name]
-        for j, type_name in enumerate(types):
-            column = tuple(map(operator.itemgetter(j), args))
-            lookup = table.lookup(type_name)
-            unique = dict.fromkeys(column)
-            new = [c for c in unique if c not in lookup]
-            if not new:
-                continue
-            rank = {c: k for k, c in enumerate(unique)}
-            inverse = np.fromiter(map(rank.__getitem__, column), dtype=np.int64,
-                                  count=len(column))
-            _, first = np.unique(inverse, return_index=True)
-            for c in new:
-                atom = int(pos[first[rank[c]]])
-                pending.append((atom * (len(types) + 1) + j, atom, type_name, c))
-    pending.sort(key=lambda item: (item[1], item[0]))
-    for _key, atom, type_name, constant in pending:
-        if constant in table.lookup(type_name):  # first seen in an earlier column
-            continue
-        _pred, _args, _t, line, col = db.atoms[atom]
-        table.add(type_name, constant, db.span(line, col))
+    n_codes = len(columns.constants)
+    width = max((pc.arity for pc in columns.predicates.values()), default=0) + 1
+    never = np.iinfo(np.int64).max
+    first_key: dict[str, np.ndarray] = {}  # type -> per constant code, min(atom*width + j)
+    for name, pc in columns.predicates.items():
+        for j, type_name in enumerate(prep.pred_types[name]):
+            key = first_key.get(type_name)
+            if key is None:
+                key = first_key[type_name] = np.full(n_codes, never, dtype=np.int64)
+            np.minimum.at(key, pc.args[:, j], pc.index * width + j)
+    pending = []  # (first appearance key, type, constant)
+    constants = columns.constants
+    for type_name, key in first_key.items():
+        lookup = table.lookup(type_name)
+        present = np.flatnonzero(key != never)
+        for code, first in zip(present.tolist(), key[present].tolist(), strict=True):
+            constant = constants[code]
+            if constant not in lookup:
+                pending.append((first, type_name, constant))
+    if not pending:
+        return True
+    pending.sort(key=lambda item: item[0])
+    line_of = np.zeros(columns.n_atoms, dtype=np.int64)
+    col_of = np.zeros(columns.n_atoms, dtype=np.int64)
+    for pc in columns.predicates.values():
+        line_of[pc.index] = pc.line
+        col_of[pc.index] = pc.column
+    atoms = [key // width for key, _, _ in pending]
+    # the span only serves the error of a constant that does not fit a declared type
+    declared = {t: table.declared_kind(t) is not None for t in first_key}
+    add = table.add
+    for line, col, (_key, type_name, constant) in zip(
+            line_of[atoms].tolist(), col_of[atoms].tolist(), pending, strict=True):
+        add(type_name, constant, db.span(line, col) if declared[type_name] else None)
     return True
 
 
@@ -743,51 +713,66 @@ def build_evidence(
 def _evidence_fast(model: CompiledModel, databases) -> Evidence | None:
     """:func:`build_evidence` by whole columns, for the common case; ``None`` otherwise.
 
-    Atoms are grouped by predicate, each argument column is mapped to
-    constant indices at once and the rows are encoded as flat ids (numpy).
+    Each file's atoms come grouped by predicate as arrays of constant codes
+    (:attr:`~hmlv.lang.database.Database.columns`); each code is mapped to its
+    constant index once per type, the rows are encoded as flat ids (numpy).
     Anything that needs a message or a per-atom rule -- function lines, an
     unknown predicate or constant, a wrong arity, a repeated atom, a ``!``
     block -- returns ``None`` and the general path handles it (with the same
     result, in the same order: file order, which is first appearance here).
     """
     preds = {p.name: p for p in model.predicates}
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for db in databases:
-        if db.functions:
+        columns = None if db.functions else db.columns
+        if columns is None:
             return None
-    atoms = (databases[0].atoms if len(databases) == 1 else
-             tuple(itertools.chain.from_iterable(db.atoms for db in databases)))
+        tables: dict[str, np.ndarray] = {}  # type -> constant index of each file code
+        for name, pc in columns.predicates.items():
+            predicate = preds.get(name)
+            if predicate is None or predicate.has_block or pc.arity != predicate.arity:
+                return None
+            keys = np.empty((len(pc.index), pc.arity), dtype=np.int64)
+            for j, type_name in enumerate(predicate.arg_types):
+                found = tables.get(type_name)
+                if found is None:
+                    lookup = model.types[type_name]._lookup()
+                    found = tables[type_name] = np.fromiter(
+                        (lookup.get(c, -1) for c in columns.constants), dtype=np.int64,
+                        count=len(columns.constants))
+                keys[:, j] = found[pc.args[:, j]]
+            if (keys < 0).any():
+                return None
+            parts.setdefault(name, []).append((keys, pc.truth))
     out = {}
-    for name, (_pos, args, truths) in _by_predicate(atoms).items():
-        predicate = preds.get(name)
-        if predicate is None or predicate.has_block:
-            return None
-        arity = predicate.arity
-        if set(map(len, args)) != {arity}:
-            return None
-        n = len(args)
-        truth = np.fromiter(truths, dtype=np.int64, count=n)
-        if arity == 0:
+    for name, chunks in parts.items():
+        predicate = preds[name]
+        keys = chunks[0][0] if len(chunks) == 1 else np.concatenate([k for k, _ in chunks])
+        truth = chunks[0][1] if len(chunks) == 1 else np.concatenate([t for _, t in chunks])
+        n = len(keys)
+        if predicate.arity == 0:
             if n > 1:
                 return None
-            keys = np.zeros((n, 0), dtype=np.int64)
         else:
-            keys = np.empty((n, arity), dtype=np.int64)
-            for j, type_name in enumerate(predicate.arg_types):
-                column = map(operator.itemgetter(j), args)
-                try:
-                    keys[:, j] = np.fromiter(map(model.types[type_name]._lookup().__getitem__,
-                                                 column), dtype=np.int64, count=n)
-                except KeyError:
-                    return None
             shape = tuple(len(model.types[t].constants) for t in predicate.arg_types)
             try:
                 flat = np.ravel_multi_index(tuple(keys.T), shape)
             except ValueError:  # more ground atoms than int64 counts
                 return None
-            if np.unique(flat).size != n:
+            if _has_repeats(flat, int(np.prod(shape, dtype=np.float64))):
                 return None
         out[name] = PredicateEvidence(*(keys[truth == t] for t in (TRUE, FALSE, UNKNOWN)))
     return Evidence(out)
+
+
+def _has_repeats(flat: np.ndarray, bound: float) -> bool:
+    """Whether some value occurs twice in ``flat`` (values below ``bound``)."""
+    if bound <= max(1 << 22, 16 * len(flat)):
+        seen = np.zeros(int(bound), dtype=bool)
+        seen[flat] = True
+        return int(np.count_nonzero(seen)) != len(flat)
+    ordered = np.sort(flat)
+    return bool((ordered[1:] == ordered[:-1]).any())
 
 
 _TRUTH_NAME = {TRUE: "TRUE", FALSE: "FALSE", UNKNOWN: "UNKNOWN"}
@@ -841,19 +826,14 @@ def compile_program(
 
     Parameters are those of :func:`compile_model`.
     """
-    outer = getattr(_MEMO, "groups", None)
-    _MEMO.groups = {} if outer is None else outer
-    try:
-        model = compile_model(
-            program,
-            databases,
-            mode=mode,
-            prior_mean=prior_mean,
-            add_unit_clauses=add_unit_clauses,
-            soft_evidence=soft_evidence,
-        )
-        warnings: list[str] = []
-        evidence = build_evidence(model, all_databases(program, databases), warnings=warnings)
-    finally:
-        _MEMO.groups = outer
+    model = compile_model(
+        program,
+        databases,
+        mode=mode,
+        prior_mean=prior_mean,
+        add_unit_clauses=add_unit_clauses,
+        soft_evidence=soft_evidence,
+    )
+    warnings: list[str] = []
+    evidence = build_evidence(model, all_databases(program, databases), warnings=warnings)
     return Compiled(model, evidence, tuple(warnings))

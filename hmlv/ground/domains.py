@@ -113,6 +113,12 @@ class DomainTable:
         entry = self._types.get(type_name)
         return None if entry is None else entry.index.get(constant)
 
+    def declared_kind(self, type_name: str) -> str | None:
+        """``"int"``/``"name"`` for a type declared with a ``{..}`` list, else ``None``
+        (then :meth:`add` never fails, and needs no span)."""
+        entry = self._types.get(type_name)
+        return None if entry is None else entry.declared_kind
+
     def lookup(self, type_name: str) -> dict[str, int]:
         """The live constant -> index mapping of a type (do not modify)."""
         return self._types[type_name].index

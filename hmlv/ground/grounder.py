@@ -179,6 +179,36 @@ def _positions(keys: np.ndarray, values: np.ndarray, bound: int) -> np.ndarray:
     return np.where(found, order[pos] if len(sk) else -1, -1)
 
 
+def _number_in_order(seq: np.ndarray, more: np.ndarray, bound: int
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct values of ``seq`` in order of first appearance, and the position in
+    them of every element of ``seq`` followed by every element of ``more`` (-1: absent)."""
+    n = len(seq)
+    if not _dense_ok(bound, n + len(more)) or n >= np.iinfo(np.int32).max:
+        distinct = _unique_in_order(seq, bound)
+        return distinct, _positions(distinct, np.concatenate([seq, more]), bound)
+    idx = np.arange(n, dtype=np.int32)
+    table = np.empty(bound, dtype=np.int32)
+    table[seq[::-1]] = idx[::-1]  # the last write wins: each value's first position
+    distinct = seq[table[seq] == idx]
+    table.fill(-1)
+    table[distinct] = np.arange(len(distinct), dtype=np.int32)
+    out = np.empty(n + len(more), dtype=np.int64)
+    out[:n] = table[seq]
+    out[n:] = table[more]
+    return distinct, out
+
+
+def _row_counts(mask: np.ndarray) -> np.ndarray:
+    """``mask.sum(axis=1)`` as int64, one column at a time (faster for few columns)."""
+    if mask.shape[1] > 8:
+        return mask.sum(axis=1)
+    out = mask[:, 0].astype(np.int64) if mask.shape[1] else np.zeros(len(mask), np.int64)
+    for j in range(1, mask.shape[1]):
+        out += mask[:, j]
+    return out
+
+
 def _sorted_unique(values: np.ndarray, bound: int) -> np.ndarray:
     if len(values) == 0:
         return values.astype(np.int64)
@@ -267,10 +297,11 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         if len(codes) == 0:
             continue
         mask = codes >= 0
-        lengths = mask.sum(axis=1)
+        lengths = _row_counts(mask)
         keep = lengths > 0
-        codes, mask, lengths = codes[keep], mask[keep], lengths[keep]
-        flat = codes[mask]
+        if not keep.all():
+            codes, mask, lengths = codes[keep], mask[keep], lengths[keep]
+        flat = codes.ravel() if mask.all() else codes[mask]
         weights = np.full(len(codes), clause.weight, dtype=np.float64)
         if not clause.hard:
             # soft negative unit clause -> positive literal, negated weight
@@ -294,8 +325,8 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         source_chunks.append(np.full(len(soft_ids), -1, dtype=np.int32))
 
     if code_chunks:
-        codes = np.concatenate(code_chunks).astype(np.int64)
-        lengths = np.concatenate(len_chunks).astype(np.int64)
+        codes = np.concatenate(code_chunks).astype(np.int64, copy=False)
+        lengths = np.concatenate(len_chunks).astype(np.int64, copy=False)
         weights = np.concatenate(weight_chunks)
         hard = np.concatenate(hard_chunks)
         source = np.concatenate(source_chunks)
@@ -311,9 +342,16 @@ def ground(model: CompiledModel, evidence: Evidence, *,
     # merge identical ground clauses
     n_raw = len(lengths)
     n_atoms = int(atoms.offsets[-1])
-    rep = _merge_identical(lit_ptr, codes, 2 * n_atoms) if merge \
-        else np.arange(n_raw, dtype=np.int64)
-    if n_raw:
+    if not merge:
+        keep = hard | (weights != 0)
+        if not keep.all():
+            weights, hard, source = weights[keep], hard[keep], source[keep]
+            codes = codes[np.repeat(keep, lengths)]
+            lengths = lengths[keep]
+            lit_ptr = np.zeros(len(lengths) + 1, dtype=np.int64)
+            np.cumsum(lengths, out=lit_ptr[1:])
+    elif n_raw:
+        rep = _merge_identical(lit_ptr, codes, 2 * n_atoms)
         summed = np.bincount(rep, weights=weights, minlength=n_raw)
         any_hard = np.bincount(rep, weights=hard.astype(np.float64), minlength=n_raw) > 0
         keep = (rep == np.arange(n_raw)) & (any_hard | (summed != 0))
@@ -337,8 +375,9 @@ def ground(model: CompiledModel, evidence: Evidence, *,
 
     # query atoms: not evidence (BLOCKED atoms are held false by a block, not evidence)
     q_state = _global_states(world, candidates)
-    query_atoms = candidates[(q_state == UNKNOWN) | (q_state == BLOCKED)]
-    q_state = _global_states(world, query_atoms)
+    open_query = (q_state == UNKNOWN) | (q_state == BLOCKED)
+    query_atoms = candidates[open_query]
+    q_state = q_state[open_query]
 
     clause_atoms = codes >> 1
     uniq_clause_atoms = _sorted_unique(clause_atoms, n_atoms)
@@ -382,11 +421,11 @@ def ground(model: CompiledModel, evidence: Evidence, *,
 
     # variables: first appearance in the clause sequence, then block-only members
     seq = np.concatenate([clause_atoms] + active) if active else clause_atoms
-    var_atom = _unique_in_order(seq, n_atoms)
     block_cat = np.concatenate(active) if active else np.zeros(0, np.int64)
-    var_of = _positions(var_atom, np.concatenate([clause_atoms, block_cat, query_atoms]),
-                        n_atoms)
-    lits = (2 * var_of[:len(clause_atoms)] + (codes & 1)).astype(np.int32)
+    var_atom, var_of = _number_in_order(seq, query_atoms, n_atoms)
+    lits = var_of[:len(clause_atoms)].astype(np.int32)
+    lits *= 2
+    lits += (codes & 1).astype(np.int32)
     block_ptr = np.zeros(len(active) + 1, dtype=np.int64)
     np.cumsum([len(b) for b in active], out=block_ptr[1:])
     block_vars = var_of[len(clause_atoms):len(clause_atoms) + len(block_cat)].astype(np.int32)
@@ -412,10 +451,11 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         "seconds": time.perf_counter() - t0,
     }
     return GroundNetwork(
-        model=model, atoms=atoms, var_atom=var_atom.astype(np.int64),
+        model=model, atoms=atoms, var_atom=var_atom.astype(np.int64, copy=False),
         lit_ptr=lit_ptr, lits=lits, weight=weights.astype(np.float64), hard=hard.astype(bool),
         clause_source=source.astype(np.int32), block_ptr=block_ptr,
-        block_vars=block_vars.astype(np.int32), query_atoms=query_atoms.astype(np.int64),
+        block_vars=block_vars.astype(np.int32),
+        query_atoms=query_atoms.astype(np.int64, copy=False),
         query_var=query_var, is_query=is_query, query_formulas=tuple(formulas),
         stats=stats, query_value=query_value)
 
@@ -427,7 +467,10 @@ def _global_states(world: World, gids: np.ndarray) -> np.ndarray:
         return out
     offsets = world.atoms.offsets
     preds = np.searchsorted(offsets, gids, side="right") - 1
-    for p in np.unique(preds):
+    if len(preds) and preds[0] == preds[-1] and (preds == preds[0]).all():
+        truth = world.by_name[world.atoms.predicates[int(preds[0])]]
+        return truth.values(gids - offsets[int(preds[0])]).astype(np.int8, copy=False)
+    for p in np.flatnonzero(np.bincount(preds)):
         sel = preds == p
         truth = world.by_name[world.atoms.predicates[p]]
         out[sel] = truth.values(gids[sel] - offsets[p])

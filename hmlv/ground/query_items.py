@@ -161,6 +161,8 @@ def resolve_items(model: CompiledModel, atoms: AtomIndex,
             formulas.append(tuple((int(ids[0]), pos) for ids, pos in members))
     if not chunks:
         return np.zeros(0, dtype=np.int64), formulas, preds
+    if len(chunks) == 1:  # one pattern names each of its groundings once
+        return chunks[0], formulas, preds
     allids = np.concatenate(chunks)
     _, first = np.unique(allids, return_index=True)
     return allids[np.sort(first)], formulas, preds

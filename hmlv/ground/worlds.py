@@ -42,7 +42,7 @@ def _local_ids(tuples: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
         return np.zeros(len(tuples), dtype=np.int64)
     if len(tuples) == 0:
         return np.zeros(0, dtype=np.int64)
-    return np.ravel_multi_index(tuple(tuples.T), shape).astype(np.int64)
+    return np.ravel_multi_index(tuple(tuples.T), shape).astype(np.int64, copy=False)
 
 
 @dataclass
@@ -77,7 +77,8 @@ class PredicateTruth:
     def possible_tuples(self) -> np.ndarray:
         """Local ids of the atoms that are not false (true, unknown); for closed predicates."""
         if self.dense is not None:
-            return np.flatnonzero((self.dense == TRUE) | (self.dense == UNKNOWN)).astype(np.int64)
+            found = np.flatnonzero((self.dense == TRUE) | (self.dense == UNKNOWN))
+            return found.astype(np.int64, copy=False)
         return np.union1d(self.true_ids, self.unknown_ids)
 
     def n_possible(self) -> int:

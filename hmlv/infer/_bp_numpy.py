@@ -3,15 +3,19 @@ vectorised over whole groups of factors, for runs too short to repay loading num
 
 The formulas, the schedule and the order of every product are those of the
 numba kernels (see there for the closed forms): clauses are grouped by length
-into ``(n, k)`` index matrices, so the leave-one-out prefix and suffix products
-are running products along the rows, multiplied in the kernels' order; blocks
-are grouped by size the same way.  The two engines agree to rounding (numpy's
-and LLVM's ``exp``/``log`` may differ in the last bit), and :func:`iterate` takes
-and updates the same state arrays as :func:`hmlv.infer._bp_kernels.iterate`, so a
-run may start here and continue there.  Two shortcuts keep the numbers
-exact: a unit clause's message depends on its weight only, so it is computed
-once; and once an iteration changes no factor message at all (a fixed point),
-the remaining iterations would repeat it bit for bit, so they are only counted.
+into ``(k, n)`` index matrices (row ``j``: literal ``j`` of every clause, so each
+row is contiguous), and the leave-one-out prefix and suffix products are built
+row by row, multiplied in the kernels' order, a slice of clauses at a time;
+blocks are grouped by size as ``(n, k)`` matrices.  The two engines agree to
+rounding (numpy's and LLVM's ``exp``/``log`` may differ in the last bit), and
+:func:`iterate` takes and updates the same state arrays as
+:func:`hmlv.infer._bp_kernels.iterate` (``new_f2n``/``new_bf2n`` are scratch), so a
+run may start here and continue there.  Without damping, each slice's new
+messages are compared with the ones they replace and written in place, with
+no whole-array copy.  Two shortcuts keep the numbers exact: a unit clause's
+message depends on its weight only, so it is computed once; and once an
+iteration changes no factor message at all (a fixed point), the remaining
+iterations would repeat it bit for bit, so they are only counted.
 """
 
 from __future__ import annotations
@@ -30,9 +34,10 @@ LOG_PATH_WEIGHT = 12.0
 
 @dataclass(frozen=True)
 class _ClauseGroup:
-    edges: np.ndarray   # int64 (n, k): edge index of each clause's literals, in order
-    sign: np.ndarray    # float64 (n, k): +1 for a positive literal, -1 for a negative one
-    em: np.ndarray      # float64 (n, 1): expm1(-w)
+    # one column per clause, one row per literal position: every row is contiguous
+    edges: np.ndarray   # int64 (k, n): edge index of each clause's literals, in order
+    sign: np.ndarray    # float64 (k, n): +1 for a positive literal, -1 for a negative one
+    em: np.ndarray      # float64 (1, n): expm1(-w)
     weight: np.ndarray  # float64 (n,)
     big: np.ndarray     # int64: rows whose weight is above LOG_PATH_WEIGHT
     const: np.ndarray | None = None  # unit clauses: their message never changes
@@ -55,13 +60,11 @@ class Plan:
 
 def _rows_by_length(ptr: np.ndarray) -> list[tuple[int, np.ndarray]]:
     lengths = np.diff(ptr)
-    out = []
-    for k in np.unique(lengths).tolist():
-        if k == 0:
-            continue
-        rows = np.flatnonzero(lengths == k)
-        out.append((int(k), rows))
-    return out
+    present = [k for k in np.flatnonzero(np.bincount(lengths)).tolist() if k] \
+        if len(lengths) else []
+    if len(present) == 1 and lengths.min() == present[0]:
+        return [(present[0], np.arange(len(lengths), dtype=np.int64))]
+    return [(k, np.flatnonzero(lengths == k)) for k in present]
 
 
 def make_plan(lit_ptr: np.ndarray, edge_neg: np.ndarray, weight: np.ndarray,
@@ -70,11 +73,11 @@ def make_plan(lit_ptr: np.ndarray, edge_neg: np.ndarray, weight: np.ndarray,
     """Group clauses and blocks by length (vectorised; no loop over factors)."""
     clauses = []
     for k, rows in _rows_by_length(lit_ptr):
-        edges = lit_ptr[rows][:, None] + np.arange(k, dtype=np.int64)[None, :]
+        edges = np.arange(k, dtype=np.int64)[:, None] + lit_ptr[rows][None, :]
         w = weight[rows]
         group = _ClauseGroup(
             edges=edges, sign=1.0 - 2.0 * edge_neg[edges].astype(np.float64),
-            em=np.expm1(-w)[:, None], weight=w,
+            em=np.expm1(-w)[None, :], weight=w,
             big=np.flatnonzero(w > LOG_PATH_WEIGHT))
         if k == 1:
             # a unit clause's message depends on its weight only: the kernels' formula
@@ -101,47 +104,85 @@ def _clause_logodds_positive(w: np.ndarray, log_p: np.ndarray) -> np.ndarray:
 
 
 def _unit_messages(g: _ClauseGroup) -> np.ndarray:
-    one = np.ones((g.edges.shape[0], 1))
-    msg = -np.log(1.0 + one * one * g.em)
+    msg = -np.log(1.0 + g.em)  # empty leave-one-out products: 1 * 1 * em
     if g.big.size:
-        msg[g.big] = _clause_logodds_positive(g.weight[g.big][:, None],
-                                              np.zeros((g.big.size, 1)))
+        msg[:, g.big] = _clause_logodds_positive(g.weight[g.big][None, :],
+                                                 np.zeros((1, g.big.size)))
     return msg * g.sign
 
 
-def clause_messages(plan: Plan, n2f: np.ndarray, out: np.ndarray) -> None:
-    """Every clause-to-variable message (log-odds) from ``n2f`` into ``out``."""
+#: clauses per slice of a group: the slice's temporaries stay in the processor's cache
+_CHUNK = 65536
+
+
+def _slice_messages(g: _ClauseGroup, n2f: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """The messages of clauses ``lo:hi`` of group ``g`` (one row per literal position).
+
+    The leave-one-out products are built row by row in the kernels' order (prefix
+    from the left, suffix from the right, then prefix * suffix * em).
+    """
+    edges, sign = g.edges[:, lo:hi], g.sign[:, lo:hi]
+    q = n2f[edges]
+    q *= sign
+    np.exp(q, out=q)
+    q += 1.0
+    np.divide(1.0, q, out=q)  # P(literal false)
+    k = q.shape[0]
+    ps = np.empty_like(q)
+    ps[0] = 1.0
+    for j in range(1, k):
+        np.multiply(ps[j - 1], q[j - 1], out=ps[j])
+    if k > 1:
+        suffix = q[k - 1].copy()
+        for j in range(k - 2, -1, -1):
+            ps[j] *= suffix
+            if j:
+                suffix *= q[j]
+    ps *= g.em[:, lo:hi]
+    ps += 1.0
+    np.log(ps, out=ps)
+    big = g.big[np.searchsorted(g.big, lo):np.searchsorted(g.big, hi)] - lo
+    if big.size:
+        # large positive weights: leave-one-out sums of log P(literal false)
+        db = n2f[edges[:, big]]
+        lq = np.where(sign[:, big] < 0.0, -_softplus(-db), -_softplus(db))
+        total = np.zeros(lq.shape[1])
+        for j in range(k):
+            total = total + lq[j]
+        log_p = np.minimum(total[None, :] - lq, 0.0)
+        ps[:, big] = -_clause_logodds_positive(g.weight[lo:hi][big][None, :], log_p)
+    ps *= sign
+    np.negative(ps, out=ps)
+    return ps
+
+
+def clause_messages(plan: Plan, n2f: np.ndarray, out: np.ndarray) -> float:
+    """Every clause-to-variable message (log-odds) from ``n2f`` into ``out``.
+
+    Per group of clauses of ``k`` literals, row ``j`` holds literal ``j`` of every
+    clause, handled a cache-sized slice of clauses at a time.  Returns the
+    largest change of a message from what ``out`` held before.
+    """
+    change = 0.0
     for g in plan.clauses:
-        if g.const is not None:
-            out[g.edges] = g.const
-            continue
-        d = n2f[g.edges] * g.sign
-        q = 1.0 / (1.0 + np.exp(d))
-        k = q.shape[1]
-        prefix = np.ones_like(q)
-        if k > 1:
-            np.cumprod(q[:, :-1], axis=1, out=prefix[:, 1:])
-        suffix = np.ones_like(q)
-        if k > 1:
-            np.cumprod(q[:, :0:-1], axis=1, out=suffix[:, -2::-1])
-        msg = -np.log(1.0 + prefix * suffix * g.em)
-        if g.big.size:
-            # large positive weights: leave-one-out sums of log P(literal false)
-            db = n2f[g.edges[g.big]]
-            lq = np.where(g.sign[g.big] < 0.0, -_softplus(-db), -_softplus(db))
-            total = np.zeros(lq.shape[0])
-            for j in range(k):
-                total = total + lq[:, j]
-            log_p = np.minimum(total[:, None] - lq, 0.0)
-            msg[g.big] = _clause_logodds_positive(g.weight[g.big][:, None], log_p)
-        out[g.edges] = msg * g.sign
+        n = g.edges.shape[1]
+        for lo in range(0, n, _CHUNK):
+            hi = min(lo + _CHUNK, n)
+            edges = g.edges[:, lo:hi]
+            msg = g.const[:, lo:hi] if g.const is not None else _slice_messages(g, n2f, lo, hi)
+            change = max(change, _largest_change(msg, out[edges]))
+            out[edges] = msg
+    return change
 
 
-def block_messages(plan: Plan, bn2f: np.ndarray, out: np.ndarray) -> None:
-    """Every exactly-one block-to-member message from ``bn2f`` into ``out``."""
+def block_messages(plan: Plan, bn2f: np.ndarray, out: np.ndarray) -> float:
+    """Every exactly-one block-to-member message from ``bn2f`` into ``out``; returns the
+    largest change of a message from what ``out`` held before."""
+    change = 0.0
     for g in plan.blocks:
         k = g.edges.shape[1]
         if k == 1:
+            change = max(change, _largest_change(np.full(g.edges.shape, BIG), out[g.edges]))
             out[g.edges] = BIG
             continue
         x = bn2f[g.edges]
@@ -163,13 +204,22 @@ def block_messages(plan: Plan, bn2f: np.ndarray, out: np.ndarray) -> None:
         with np.errstate(divide="ignore"):
             lse = m1[:, None] + np.log(s1[:, None] - e1)
         lse[rows, i1] = m2 + np.log(s2)
-        out[g.edges] = np.clip(-lse, -BIG, BIG)
+        msg = np.clip(-lse, -BIG, BIG)
+        change = max(change, _largest_change(msg, out[g.edges]))
+        out[g.edges] = msg
+    return change
 
 
 def alchemy_belief(x: np.ndarray) -> np.ndarray:
     """Alchemy's reading of summed log-odds: clipped, then smoothed by ``1e-6``."""
-    p = 1.0 / (1.0 + np.exp(-np.clip(x, MINEXP, -MINEXP)))
-    return (p + SMOOTHTERM / 2.0) / (1.0 + SMOOTHTERM)
+    p = np.clip(x, MINEXP, -MINEXP)
+    np.negative(p, out=p)
+    np.exp(p, out=p)
+    p += 1.0
+    np.divide(1.0, p, out=p)
+    p += SMOOTHTERM / 2.0
+    p /= 1.0 + SMOOTHTERM
+    return p
 
 
 def beliefs(msgprod: np.ndarray, alchemy: bool) -> np.ndarray:
@@ -181,13 +231,22 @@ def beliefs(msgprod: np.ndarray, alchemy: bool) -> np.ndarray:
 
 
 def _sum_messages(plan: Plan, f2n: np.ndarray, bf2n: np.ndarray) -> np.ndarray:
-    return np.bincount(plan.all_vars, weights=np.concatenate([f2n, bf2n]),
+    weights = np.concatenate([f2n, bf2n]) if len(bf2n) else f2n
+    return np.bincount(plan.all_vars, weights=weights,
                        minlength=plan.n_vars).astype(np.float64, copy=False)
+
+
+def _largest_change(new: np.ndarray, old: np.ndarray) -> float:
+    """``max |new - old|`` (0 for empty arrays)."""
+    if not new.size:
+        return 0.0
+    d = new - old
+    return max(float(d.max()), -float(d.min()))
 
 
 def _belief_change(msgprod: np.ndarray, prev_belief: np.ndarray) -> float:
     now = alchemy_belief(msgprod)
-    diff = float(np.max(np.abs(now - prev_belief))) if now.size else 0.0
+    diff = _largest_change(now, prev_belief)
     prev_belief[:] = now
     return diff
 
@@ -208,22 +267,27 @@ def iterate(n_steps, plan: Plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgp
             # an even iteration repeats the previous one's factor messages
             max_diff = 0.0
             max_msg = 0.0
+        elif paired:
+            # the new factor messages go straight into f2n (new_f2n is only scratch),
+            # each slice compared with the message it replaces
+            max_msg = max(clause_messages(plan, n2f, f2n), block_messages(plan, bn2f, bf2n))
+            msgprod[:] = _sum_messages(plan, f2n, bf2n)
+            np.take(msgprod, edge_var, out=n2f)
+            n2f -= f2n
+            np.take(msgprod, block_var, out=bn2f)
+            bn2f -= bf2n
+            max_diff = _belief_change(msgprod, prev_belief)
         else:
             clause_messages(plan, n2f, new_f2n)
             block_messages(plan, bn2f, new_bf2n)
-            if not paired:
-                n2f[:] = msgprod[edge_var] - f2n
-                bn2f[:] = msgprod[block_var] - bf2n
-                new_f2n = (1.0 - damping) * new_f2n + damping * f2n
-                new_bf2n = (1.0 - damping) * new_bf2n + damping * bf2n
-            max_msg = max(float(np.max(np.abs(new_f2n - f2n), initial=0.0)),
-                          float(np.max(np.abs(new_bf2n - bf2n), initial=0.0)))
+            n2f[:] = msgprod[edge_var] - f2n
+            bn2f[:] = msgprod[block_var] - bf2n
+            new_f2n = (1.0 - damping) * new_f2n + damping * f2n
+            new_bf2n = (1.0 - damping) * new_bf2n + damping * bf2n
+            max_msg = max(_largest_change(new_f2n, f2n), _largest_change(new_bf2n, bf2n))
             f2n[:] = new_f2n
             bf2n[:] = new_bf2n
             msgprod[:] = _sum_messages(plan, f2n, bf2n)
-            if paired:
-                n2f[:] = msgprod[edge_var] - f2n
-                bn2f[:] = msgprod[block_var] - bf2n
             max_diff = _belief_change(msgprod, prev_belief)
         if max_diff < conv_thresh:
             conv_count += 1

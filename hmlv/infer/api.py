@@ -153,7 +153,7 @@ def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str
         options = build_options(module, name, option_values)
     elif option_values:
         raise ConfigError("give either options=Options(...) or option keywords, not both")
-    if rng is None:
+    if rng is None and name != "bp":  # BP is deterministic: spare it loading numpy.random
         rng = np.random.default_rng(ALCHEMY_DEFAULT_SEED if seed is None else seed)
     items = query_items(queries)
     network = ground(model, evidence, queries=items, closed_world=closed_world,

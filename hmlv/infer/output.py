@@ -59,7 +59,7 @@ def atom_names(network: GroundNetwork, atom_ids: np.ndarray) -> list[str]:
     preds = np.searchsorted(offsets, ids, side="right") - 1
     model = network.model
     out = np.empty(len(ids), dtype=object)
-    for p in np.unique(preds).tolist():
+    for p in np.flatnonzero(np.bincount(preds)).tolist():
         where = np.flatnonzero(preds == p)
         pred = model.predicates[p]
         if not pred.arg_types:
@@ -132,6 +132,8 @@ def bp_lines(network: GroundNetwork, marginals: np.ndarray,
     values = np.concatenate([np.asarray(marginals, dtype=np.float64), q_vals])
     pred = np.concatenate([np.searchsorted(offsets, network.var_atom, side="right"),
                            np.searchsorted(offsets, q_atoms, side="right")])
+    if len(pred) < 2 or bool((pred[1:] >= pred[:-1]).all()):
+        return name_value_lines(names, values)  # already grouped
     order = np.argsort(pred, kind="stable")
     return name_value_lines(names[order], values[order])
 
@@ -144,11 +146,12 @@ def name_value_lines(names, values) -> list[str]:
         return []
     # np.unique holds -0.0 equal to 0.0: format those (rare) values on their own
     unique, inverse = np.unique(values + 0.0, return_inverse=True)
-    text = np.array([format(v, "g") for v in unique.tolist()] or [""], dtype=object)
+    # the separating space joins each value's text: one string concatenation per line
+    text = np.array([" " + format(v, "g") for v in unique.tolist()] or [""], dtype=object)
     column = text[inverse.reshape(-1)]
     negative_zero = np.flatnonzero((values == 0.0) & np.signbit(values))
-    column[negative_zero] = format(-0.0, "g")
-    return (names + " " + column).tolist()
+    column[negative_zero] = " " + format(-0.0, "g")
+    return (names + column).tolist()
 
 
 def map_true_lines(network: GroundNetwork, state: np.ndarray,

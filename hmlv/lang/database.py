@@ -1,21 +1,26 @@
 """Parse ``.db`` evidence files (Alchemy section d) into a compact :class:`Database`.
 
-A big ``.db`` must not build a parse tree, nor one Python object per line beyond a
-tuple: each line goes through a strict compiled regex first; a line that does not
-match it (quoted strings, real values, function values, errors) is parsed by the
-lark grammar ``db.lark`` alone, so every error still comes from the grammar with
-its exact line and column.  A file containing a block comment is parsed by lark
-whole.
+A big ``.db`` must not build a parse tree, nor one Python object per line.  A
+file of the common form (every line ``[!|?]Name(Const, ..)``, nothing else) is
+checked by one regular expression and scanned with numpy straight into
+per-predicate arrays (:class:`AtomColumns`), which is what compiling reads; the
+atom tuples are built only if asked for.  Otherwise each line goes through a
+strict compiled regex first; a line that does not match it (quoted strings,
+real values, function values, errors) is parsed by the lark grammar
+``db.lark`` alone, so every error still comes from the grammar with its exact
+line and column.  A file containing a block comment is parsed by lark whole.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import threading
 from dataclasses import dataclass, field
 from importlib import resources
 
 import lark
+import numpy as np
 from lark import Token, Transformer
 
 from hmlv.errors import DBSyntaxError, SourceSpan
@@ -28,6 +33,8 @@ __all__ = [
     "GroundAtomLine",
     "FunctionValueLine",
     "Database",
+    "AtomColumns",
+    "PredicateColumns",
     "parse_db",
 ]
 
@@ -56,6 +63,42 @@ class FunctionValueLine:
 
 
 @dataclass(frozen=True)
+class PredicateColumns:
+    """The atoms of one predicate in one file, column by column.
+
+    ``index`` (int64) is each atom's position in :attr:`Database.atoms` (file
+    order), ``args`` (int64, one row per atom, one column per argument) holds
+    codes into :attr:`AtomColumns.constants`, ``truth`` (int8) the truth
+    codes, ``line`` and ``column`` (int64) where each atom stands.
+    """
+
+    index: np.ndarray
+    args: np.ndarray
+    truth: np.ndarray
+    line: np.ndarray
+    column: np.ndarray
+
+    @property
+    def arity(self) -> int:
+        """Number of arguments."""
+        return int(self.args.shape[1])
+
+
+@dataclass(frozen=True)
+class AtomColumns:
+    """A file's atoms grouped by predicate (first-appearance order), as arrays.
+
+    ``constants`` are the distinct constant names of the file (in no particular
+    order); :class:`PredicateColumns` rows refer to them by position.
+    """
+
+    constants: tuple[str, ...]
+    predicates: dict[str, PredicateColumns]
+    n_atoms: int
+    #: offsets of the newlines of the (ASCII) text the columns were scanned from, if any
+    line_ends: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+
 class Database:
     """A parsed ``.db`` file.
 
@@ -64,16 +107,80 @@ class Database:
     names as written, integers as their decimal text); ``functions`` holds
     ``(function, value, args, line, column)``.  :meth:`span` rebuilds a
     :class:`~hmlv.errors.SourceSpan` for a line when an error needs one.
+
+    :attr:`columns` is the same atoms grouped by predicate as arrays
+    (:class:`AtomColumns`), or ``None`` when some predicate appears with
+    different numbers of arguments.  A big file of the common one-atom-per-line
+    form is scanned straight into columns; ``atoms`` and ``lines`` are then
+    built on first use only.  Instances are immutable; equality compares
+    ``path``, ``atoms`` and ``functions``.
     """
 
-    path: str
-    atoms: tuple[tuple, ...]
-    functions: tuple[tuple, ...] = ()
-    lines: tuple[str, ...] = field(default=(), compare=False, repr=False)
+    def __init__(self, path: str, atoms: tuple[tuple, ...] | None = None,
+                 functions: tuple[tuple, ...] = (), lines: tuple[str, ...] | None = (), *,
+                 columns: AtomColumns | None = None, text: str | None = None) -> None:
+        if atoms is None and columns is None:
+            atoms = ()
+        put = object.__setattr__
+        put(self, "path", path)
+        put(self, "functions", tuple(functions))
+        put(self, "_atoms", atoms)
+        put(self, "_columns", columns)
+        put(self, "_lines", lines if text is None else None)
+        put(self, "_text", text)
+
+    def __setattr__(self, name, value):
+        raise dataclasses.FrozenInstanceError(f"cannot assign to field '{name}'")
+
+    def __delattr__(self, name):
+        raise dataclasses.FrozenInstanceError(f"cannot delete field '{name}'")
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Database):
+            return NotImplemented
+        return (self.path, self.functions, self.atoms) == (other.path, other.functions,
+                                                           other.atoms)
+
+    def __hash__(self) -> int:
+        return hash((self.path, self.atoms, self.functions))
+
+    def __repr__(self) -> str:
+        return f"Database(path={self.path!r}, atoms={self.atoms!r}, functions={self.functions!r})"
+
+    @property
+    def atoms(self) -> tuple[tuple, ...]:
+        """``(predicate, args, truth, line, column)`` per atom line, in file order."""
+        if self._atoms is None:
+            object.__setattr__(self, "_atoms", _atoms_of_columns(self._columns))
+        return self._atoms
+
+    @property
+    def lines(self) -> tuple[str, ...]:
+        """The file's lines (for error messages)."""
+        if self._lines is None:
+            object.__setattr__(self, "_lines", tuple((self._text or "").split("\n")))
+        return self._lines
+
+    @property
+    def columns(self) -> AtomColumns | None:
+        """The atoms by predicate as arrays (built from ``atoms`` on first use)."""
+        if self._columns is None and self._atoms is not None:
+            object.__setattr__(self, "_columns", _columns_of_atoms(self._atoms) or False)
+        return self._columns or None
 
     def span(self, line: int, column: int, end_column: int | None = None) -> SourceSpan:
         """The location ``line:column`` of this file, with its source line."""
-        source = self.lines[line - 1] if 0 < line <= len(self.lines) else None
+        ends = self._columns.line_ends if self._lines is None and self._columns else None
+        if ends is not None and self._text is not None:  # one line of a scanned file
+            source = None
+            if 0 < line <= len(ends):
+                start = int(ends[line - 2]) + 1 if line > 1 else 0
+                source = self._text[start:int(ends[line - 1])]
+            elif line == len(ends) + 1 and self._text.endswith("\n"):
+                source = ""  # after the final newline
+            return SourceSpan(self.path, line, column, end_column, source)
+        lines = self.lines
+        source = lines[line - 1] if 0 < line <= len(lines) else None
         return SourceSpan(self.path, line, column, end_column, source)
 
     def entries(self) -> list[GroundAtomLine | FunctionValueLine]:
@@ -85,6 +192,39 @@ class Database:
             out.append((line, FunctionValueLine(func, value, args, span=self.span(line, col))))
         out.sort(key=lambda item: item[0])
         return [item for _, item in out]
+
+
+def _atoms_of_columns(columns: AtomColumns) -> tuple[tuple, ...]:
+    out: list = [None] * columns.n_atoms
+    names = np.array(columns.constants, dtype=object)
+    for pred, pc in columns.predicates.items():
+        rows = names[pc.args].tolist() if pc.arity else [()] * len(pc.index)
+        for i, args, truth, line, col in zip(pc.index.tolist(), rows, pc.truth.tolist(),
+                                             pc.line.tolist(), pc.column.tolist(), strict=True):
+            out[i] = (pred, tuple(args), truth, line, col)
+    return tuple(out)
+
+
+def _columns_of_atoms(atoms: tuple[tuple, ...]) -> AtomColumns | None:
+    """:class:`AtomColumns` of atom tuples; ``None`` when a predicate's arity varies."""
+    groups: dict[str, list[int]] = {}
+    for i, atom in enumerate(atoms):
+        groups.setdefault(atom[0], []).append(i)
+    code_of: dict[str, int] = {}
+    predicates = {}
+    for pred, members in groups.items():
+        rows = [atoms[i] for i in members]
+        arity = len(rows[0][1])
+        if any(len(r[1]) != arity for r in rows):
+            return None
+        codes = [code_of.setdefault(c, len(code_of)) for r in rows for c in r[1]]
+        predicates[pred] = PredicateColumns(
+            index=np.array(members, dtype=np.int64),
+            args=np.array(codes, dtype=np.int64).reshape(len(rows), arity),
+            truth=np.array([r[2] for r in rows], dtype=np.int8),
+            line=np.array([r[3] for r in rows], dtype=np.int64),
+            column=np.array([r[4] for r in rows], dtype=np.int64))
+    return AtomColumns(tuple(code_of), predicates, len(atoms))
 
 
 _NAME = r"[A-Za-z_\-][A-Za-z0-9_'\-]*"
@@ -104,6 +244,8 @@ _STRICT_LINES = re.compile(
 _HAS_INT = re.compile(r"(?:^|,)[ \t]*-?[0-9]").search
 _SKIP = re.compile(r"[ \t]*(?://.*)?")
 _TRUTH = {"": TRUE, "!": FALSE, "?": UNKNOWN}
+#: files up to this size take the per-line scan (numpy's set-up costs more there)
+_SCAN_MIN_CHARS = 4096
 
 
 class _DBTransformer(Transformer):
@@ -209,6 +351,201 @@ def _strict_atoms(text: str, lines: list[str]) -> tuple[tuple, ...] | None:
                   for number, (sign, name, inner) in enumerate(found, 1)])
 
 
+# the same form as one pattern over the whole text (every line ends in a newline): the
+# specification that :func:`_well_formed` implements with numpy (the tests hold them equal)
+_STRICT_TEXT = re.compile(
+    r"(?:[!?]?" + _NAME + r"(?:\((?:" + _NAMES_ONLY + r")(?:, ?" + _NAMES_ONLY + r")*\))?\n)*+"
+)
+#: masks of the low 0..8 bytes of a little-endian 64-bit word
+_BYTE_MASKS = np.array([(1 << (8 * k)) - 1 for k in range(8)] + [(1 << 64) - 1], dtype=np.uint64)
+
+
+def _token_words(data: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                 offset: int) -> np.ndarray:
+    """Bytes ``offset .. offset+7`` of each token as one uint64 (zero past the token's end)."""
+    windows = np.lib.stride_tricks.sliding_window_view(data, 8)
+    # a token no longer than ``offset`` is masked to 0: where it reads does not matter
+    at = starts + offset if offset == 0 else np.minimum(starts + offset, len(windows) - 1)
+    words = windows[at].view("<u8").ravel()
+    return words & _BYTE_MASKS[np.clip(lengths - offset, 0, 8)]
+
+
+def _group_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Equal keys get equal codes: ``(code of each key, index of each code's first key)``.
+
+    One unstable sort (much cheaper than ``np.unique``'s stable one); the first
+    index of a group is its smallest member.
+    """
+    n = len(key)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.argsort(key)
+    sorted_key = key[order]
+    start = np.empty(n, dtype=bool)
+    start[0] = True
+    np.not_equal(sorted_key[1:], sorted_key[:-1], out=start[1:])
+    codes = np.empty(n, dtype=np.int64)
+    codes[order] = np.cumsum(start) - 1
+    first = np.minimum.reduceat(order, np.flatnonzero(start)).astype(np.int64)
+    return codes, first
+
+
+def _peel(words: list[np.ndarray], limit: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_factorize` for few distinct tokens: split off one token's copies at a time.
+
+    ``None`` when there are more than ``limit`` distinct tokens.
+    """
+    n = len(words[0])
+    codes = np.empty(n, dtype=np.int64)
+    firsts: list[int] = []
+    remaining = np.arange(n, dtype=np.int64)
+    while len(remaining):
+        if len(firsts) == limit:
+            return None
+        match = words[0] == words[0][0]
+        for w in words[1:]:
+            match &= w == w[0]
+        codes[remaining[match]] = len(firsts)
+        firsts.append(int(remaining[0]))
+        keep = ~match
+        remaining = remaining[keep]
+        words = [w[keep] for w in words]
+    return codes, np.array(firsts, dtype=np.int64)
+
+
+def _factorize(data: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, few: bool = False
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Equal byte strings get equal codes: ``(code of each token, first token of each code)``.
+
+    Tokens are compared as their zero-padded eight-byte words (names hold no
+    zero byte, so the words identify the bytes).  ``few``: expect a handful of
+    distinct tokens (predicate names).  ``data`` must extend seven bytes past
+    the last token.
+    """
+    lengths = ends - starts
+    n_words = -(-int(lengths.max(initial=0)) // 8)
+    if n_words == 0:
+        return np.zeros(len(starts), dtype=np.int64), np.zeros(min(len(starts), 1), np.int64)
+    words = [_token_words(data, starts, lengths, 8 * k) for k in range(n_words)]
+    if few:
+        found = _peel(words, 8)
+        if found is not None:
+            return found
+    codes, first = _group_keys(words[0])
+    for w in words[1:]:
+        word_codes, _ = _group_keys(w)
+        codes, first = _group_keys(codes * (int(word_codes.max()) + 1) + word_codes)
+    return codes, first
+
+
+#: bytes that cannot occur in a strict file
+_FORBIDDEN = np.ones(256, dtype=bool)
+_FORBIDDEN[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+            "0123456789_'-!?(), \n"]] = False
+_NAME_START = np.zeros(256, dtype=bool)
+_NAME_START[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_-"]] = True
+
+
+def _well_formed(before: np.ndarray, chars: np.ndarray, token: np.ndarray,
+                 first: np.ndarray) -> bool:
+    """Whether the delimiters spell ``[!|?]Name[(Const(, ?Const)*)]`` on every line.
+
+    Delimiter ``i`` is ``chars[i]``, the one before it ``before[i]`` (a newline
+    before the first); ``token[i]`` says whether bytes stand between them, and
+    ``first[i]`` is the first of those bytes.  The allowed successions (the
+    automaton of ``_STRICT_TEXT``): after a newline, a sign (nothing between)
+    or a name ending at a newline or ``(``; after a sign, a name; after ``(``,
+    a constant ending at ``,`` or ``)``; after ``,``, a space (nothing between)
+    or a constant; after a space, a constant; after ``)``, the newline.
+    """
+    end_name = token & _NAME_START[first] & ((chars == ord("\n")) | (chars == ord("(")))
+    end_const = token & (first >= ord("A")) & (first <= ord("Z")) \
+        & ((chars == ord(",")) | (chars == ord(")")))
+    empty = ~token
+    ok = (before == ord("\n")) & ((empty & ((chars == ord("!")) | (chars == ord("?"))))
+                                  | end_name)
+    ok |= ((before == ord("!")) | (before == ord("?"))) & end_name
+    ok |= ((before == ord("(")) | (before == ord(" "))) & end_const
+    ok |= (before == ord(",")) & ((empty & (chars == ord(" "))) | end_const)
+    ok |= (before == ord(")")) & empty & (chars == ord("\n"))
+    return bool(ok.all()) and chars[-1] == ord("\n")
+
+
+def _strict_columns(text: str) -> AtomColumns | None:
+    """The atoms of a file whose every line is ``[!|?]Name[(Const, Const..)]`` exactly.
+
+    numpy on the text's bytes, no Python object per line: the bytes and the
+    succession of delimiters are checked against the form (:func:`_well_formed`,
+    the automaton of ``_STRICT_TEXT``); tokens are the gaps between delimiters
+    (the sign, ``( , )``, a space, newline), a token after a newline or a sign is
+    a line's predicate, and predicates and constants are factorized by comparing
+    their bytes as 64-bit words; each predicate's argument codes are gathered as
+    a matrix.  ``None`` when some line differs (blank, spaced, commented,
+    integer constants, ...) or a predicate's arity varies.
+    """
+    body = text if text.endswith("\n") else text + "\n"
+    if body == "\n":
+        return None
+    try:
+        data = np.frombuffer(body.encode("ascii") + bytes(8), dtype=np.uint8)
+    except UnicodeEncodeError:
+        return None
+    raw = data[:-8]
+    if np.bincount(raw, minlength=256)[_FORBIDDEN].any():
+        return None
+    # every byte is allowed now: the delimiters are ! ? ( ) , space newline
+    delim = raw < ord("'")
+    delim |= (raw >= ord("(")) & (raw <= ord(","))
+    delim |= raw == ord("?")
+    stops = np.flatnonzero(delim)
+    gap_starts = np.empty(len(stops), dtype=np.int64)
+    gap_starts[0] = 0
+    gap_starts[1:] = stops[:-1] + 1
+    token = stops > gap_starts
+    chars = data[stops]
+    before = np.empty(len(stops), dtype=np.uint8)
+    before[0] = ord("\n")
+    before[1:] = chars[:-1]
+    if not _well_formed(before, chars, token, data[gap_starts]):
+        return None
+    starts, ends = gap_starts[token], stops[token]
+    before = before[token]
+    is_head = (before == ord("\n")) | (before == ord("!")) | (before == ord("?"))
+    heads = np.flatnonzero(is_head)
+    n_atoms = len(heads)
+    sign = before[heads]
+    truth = np.full(n_atoms, TRUE, dtype=np.int8)
+    truth[sign == ord("!")] = FALSE
+    truth[sign == ord("?")] = UNKNOWN
+    arity = np.diff(np.append(heads, len(starts))) - 1
+    head_code, head_first = _factorize(data, starts[heads], ends[heads], few=True)
+    names = [data[s:e].tobytes().decode("ascii")
+             for s, e in zip(starts[heads[head_first]].tolist(), ends[heads[head_first]].tolist(),
+                             strict=True)]
+    const_tok = np.flatnonzero(~is_head)
+    const_codes, const_first = _factorize(data, starts[const_tok], ends[const_tok])
+    first_tok = const_tok[const_first]
+    constants = tuple(data[s:e].tobytes().decode("ascii")
+                      for s, e in zip(starts[first_tok].tolist(), ends[first_tok].tolist(),
+                                      strict=True))
+    code_of_token = np.full(len(starts), -1, dtype=np.int64)
+    code_of_token[const_tok] = const_codes
+    order = np.argsort(head_code, kind="stable")
+    bounds = np.searchsorted(head_code[order], np.arange(len(names) + 1))
+    predicates = {}
+    for p in np.argsort(head_first).tolist():  # first appearance in the file
+        index = order[bounds[p]:bounds[p + 1]].astype(np.int64)
+        k = arity[index]
+        if (k != k[0]).any():
+            return None
+        args = code_of_token[heads[index][:, None] + 1 + np.arange(int(k[0]))[None, :]]
+        predicates[names[p]] = PredicateColumns(
+            index=index, args=args, truth=truth[index], line=index + 1,
+            column=np.ones(len(index), dtype=np.int64))
+    line_ends = stops[data[stops] == ord("\n")]
+    return AtomColumns(constants, predicates, n_atoms, line_ends)
+
+
 def parse_db(text: str, path: str = "<string>") -> Database:
     """Parse ``.db`` text.
 
@@ -218,6 +555,10 @@ def parse_db(text: str, path: str = "<string>") -> Database:
         With the line and column of the first bad line.
     """
     text = normalize_newlines(text)
+    if "/*" not in text and len(text) > _SCAN_MIN_CHARS:
+        columns = _strict_columns(text)
+        if columns is not None:
+            return Database(path, None, (), columns=columns, text=text)
     lines = text.split("\n")
     atoms: list[tuple] = []
     functions: list[tuple] = []
