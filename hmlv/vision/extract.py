@@ -11,6 +11,11 @@ sides of the thin edge chains instead of the Hough transform), ``hough_circles.r
 (circles moved onto the best-supported outline), ``corners.colour`` and
 ``corners.edge_mask_px`` (corners pooled over colour channels, near edges only) and
 ``texture.chroma_gain`` (texture regions delimited by chroma-weighted edges).
+
+Line repairs for line drawings (synthetic preset): ``hough_lines.edge_threshold`` (a
+second Hough transform on the thin edges of strokes still unexplained),
+``line_merge.corner_reach_px`` (ends that stop short of a line along a drawn gap are
+moved onto it); chords of curves are only those of ellipses the sector fits accept.
 """
 
 from __future__ import annotations
@@ -44,7 +49,9 @@ from hmlv.vision.operators.ellipses import (
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
+    close_corners,
     hough_segments,
+    longest_on_band,
     merge_segments,
     split_at_junctions,
     straight_segments,
@@ -228,6 +235,13 @@ def extract_layer0(
         # dilation grows the band by this much at each end of a stroke
         grow = p.dilation.iterations * (p.dilation.ksize // 2)
         segs = _shorten(segs, grow)
+        if lm.min_band_share > 0 and len(segs):
+            # merging can chain Hough pieces that cross nearby strokes at a small angle
+            # into one straight segment that leaves the drawing between them
+            r = max(0, round(lm.band_grow_px * zoom))
+            near = cv2.dilate(drawn, np.ones((2 * r + 1, 2 * r + 1), np.uint8)) if r else drawn
+            segs, share = longest_on_band(segs, near)
+            segs = segs[share >= lm.min_band_share]
 
     # 3. curves joined to lines: what is left once the lines are erased
     if ep.enabled:
@@ -242,18 +256,33 @@ def extract_layer0(
                 reach_px=erase / 2 + 3 * zoom,
                 strip_px=lm.strip_px * zoom,
                 max_residual_px=ep.max_residual_px * zoom,
+                min_axis_px=ep.min_axis_px * zoom,
+                max_axis_px=ep.max_axis_px * zoom,
             )
             if chords.any():
                 segs = segs[~chords]
                 curves = erase_segments(
                     closed, segs, thickness=erase, extend=ep.erase_extend_px * zoom
                 )
-        sectors += sectors_of(curves, split=True)
+        found = sectors_of(curves, split=True)
+        sectors += found
+        if hl.edge_threshold > 0 and not pl.enabled:
+            # 4. strokes neither a line nor a curve explains: lines on their thin edges
+            rest = erase_sectors(curves, found, thickness=erase) if found else curves
+            segs = _lines_on_edges(segs, edges, rest, p, zoom)
         segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
         if ep.snap_px > 0 and sectors:
             segs = snap_to_sectors(
                 segs, sectors, reach_px=ep.snap_px * zoom, tol_px=(2.0 * ep.support_px + 1.0) * zoom
             )
+    if lm.corner_reach_px > 0 and not pl.enabled:
+        segs = close_corners(
+            segs,
+            drawn,
+            reach_px=lm.corner_reach_px * zoom,
+            tol_px=preset.tolerances.meet_px * zoom,
+            min_angle_deg=90.0 - preset.tolerances.perpendicular_deg,
+        )
     if lm.junction_split:
         # collinear edges of shapes side by side, drawn as one stroke: add the pieces
         segs = split_at_junctions(
@@ -357,6 +386,48 @@ def extract_layer0(
     return Layer0.from_primitives(
         image_name, (width, height), lines, out_sectors, out_corners, out_textures
     )
+
+
+def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, p,
+                    zoom: float) -> np.ndarray:
+    """``segs`` with the Hough segments of the thin edges inside ``rest`` merged in.
+
+    ``rest`` is the band left once the lines and curves found so far are erased.  On the
+    dilated band a short stroke's votes spread over a few degrees (segments crossing
+    the band diagonally win), so it comes out at a wrong angle, fails the straightness
+    check and stays unexplained; its two thin edges give its direction exactly, and
+    merging joins them into its centre line, or onto a found line that stopped short.
+    The new segments pass the same straightness check as the first ones, on the thin
+    edge points (the closed band's centre line runs between strokes a few pixels
+    apart, such as a train's cab side beside its body side).
+    """
+    hl, lm = p.hough_lines, p.line_merge
+    rest_edges = np.where(rest > 0, edges, 0).astype(np.uint8)
+    thin = hough_segments(
+        rest_edges,
+        threshold=hl.edge_threshold,
+        min_length=hl.edge_min_length * zoom,
+        max_gap=hl.edge_max_gap * zoom,
+        rho=hl.rho,
+        theta_deg=hl.theta_deg,
+    )
+    if len(thin) == 0:
+        return segs
+    merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
+             "gap_px": lm.gap_px * zoom}
+    ys, xs = np.nonzero(rest_edges)
+    thin = straight_segments(
+        merge_segments(thin, **merge),
+        np.stack([xs, ys], axis=1).astype(np.float64),
+        strip_px=lm.strip_px * zoom,
+        max_sagitta_px=lm.max_sagitta_px * zoom,
+        min_support=lm.min_support,
+        extend_px=lm.extend_px * zoom,
+    )
+    if len(thin) == 0:
+        return segs
+    grow = p.dilation.iterations * (p.dilation.ksize // 2)
+    return merge_segments(np.vstack([segs, _shorten(thin, grow)]), **merge)
 
 
 def _colour_edges(image: np.ndarray, p) -> np.ndarray:

@@ -100,6 +100,15 @@ class HoughLineParams:
 
     ``threshold`` is the accumulator threshold, ``min_length`` the shortest segment
     and ``max_gap`` the link threshold (largest gap bridged along a segment).
+
+    ``edge_threshold`` > 0: once lines and curves are found, a second transform runs on
+    the thin (undilated) Canny edges of the strokes still unexplained, with that
+    threshold, ``edge_min_length`` and ``edge_max_gap``; its straight segments are
+    merged into the found ones.  On the dilated band a short stroke's votes spread over
+    a few degrees (segments crossing the band diagonally win), so short edges come out
+    at the wrong angle or not at all; the two thin edges of a stroke give it exactly,
+    and merging joins them into the stroke's centre line (not used with
+    ``polygon_lines``).
     """
 
     threshold: int = 120
@@ -107,6 +116,9 @@ class HoughLineParams:
     max_gap: float = 5.0
     rho: float = 1.0
     theta_deg: float = 1.0
+    edge_threshold: int = 0
+    edge_min_length: float = 20.0
+    edge_max_gap: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -135,6 +147,14 @@ class LineMergeParams:
     :func:`hmlv.vision.operators.lines.straight_segments`).
     ``junction_split``: also give the pieces of a segment between the points where
     other segments' ends meet it (:func:`hmlv.vision.operators.lines.split_at_junctions`).
+    ``corner_reach_px`` > 0: segment ends that stop short of another segment, with the
+    gap drawn, are moved onto it, at most that far and half the segment's length
+    (:func:`hmlv.vision.operators.lines.close_corners`).
+    ``min_band_share`` > 0: each segment is cut to its longest unbroken run on the drawn
+    band grown by ``band_grow_px`` and dropped when that run is less than this share of
+    its span on the band (:func:`~hmlv.vision.operators.lines.longest_on_band`):
+    merging can chain Hough pieces that cross nearby strokes at a small angle into one
+    straight segment that leaves the drawing between them.
     """
 
     angle_deg: float = 4.0
@@ -145,6 +165,9 @@ class LineMergeParams:
     min_support: float = 0.3
     extend_px: float = 1.2
     junction_split: bool = False
+    corner_reach_px: float = 0.0
+    min_band_share: float = 0.0
+    band_grow_px: float = 2.0
 
 
 @dataclass(frozen=True)

@@ -622,6 +622,8 @@ def chord_segments(
     strip_px: float,
     max_residual_px: float,
     join_px: float = 0.5,
+    min_axis_px: float = 0.0,
+    max_axis_px: float = math.inf,
 ) -> np.ndarray:
     """Which segments are chords of a curve: they continue curve pieces smoothly.
 
@@ -630,7 +632,11 @@ def chord_segments(
     least one neighbour, the segment's own support (``support`` points within
     ``strip_px`` of it) and its neighbours are fitted with one ellipse.  The segment is a
     chord when that fit's RMS residual is at most ``max_residual_px`` and at most
-    ``join_px`` plus 1.5 times the best residual of a neighbour alone.
+    ``join_px`` plus 1.5 times the best residual of a neighbour alone, and the fitted
+    ellipse is one that :func:`fit_sectors` could accept: minor semi-axis at least
+    ``min_axis_px``, major at most ``max_axis_px``.  (A straight segment and a short
+    parallel stroke beside it, two sides of nearby squares, fit a needle-thin ellipse
+    almost exactly; no curve is there to be a chord of.)
 
     Returns
     -------
@@ -651,6 +657,8 @@ def chord_segments(
         pts = np.vstack([own, *near])
         center, axes, ang = _fit_points(pts)
         if not np.isfinite([*axes, *center]).all() or min(axes) <= 0:
+            continue
+        if min(axes) < min_axis_px or max(axes) > max_axis_px:
             continue
         res = ellipse_residual(pts, center, axes, ang)
         alone = []

@@ -14,7 +14,14 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["hough_segments", "merge_segments", "split_at_junctions", "straight_segments"]
+__all__ = [
+    "hough_segments",
+    "merge_segments",
+    "split_at_junctions",
+    "straight_segments",
+    "close_corners",
+    "longest_on_band",
+]
 
 
 def hough_segments(
@@ -338,3 +345,129 @@ def split_at_junctions(
     if not pieces:
         return segs.copy()
     return np.vstack([segs, np.array(pieces)])
+
+
+def close_corners(
+    segments: np.ndarray,
+    band: np.ndarray,
+    *,
+    reach_px: float,
+    reach_rel: float = 0.5,
+    tol_px: float = 8.0,
+    min_angle_deg: float = 30.0,
+    min_cover: float = 0.9,
+) -> np.ndarray:
+    """Extend segment ends that stop short of another segment along a drawn stroke.
+
+    Where strokes meet, the centre line of the thick band wanders (a blob where three
+    strokes join, a short stroke close beside), and a segment's end often stops some
+    pixels short of the edge it meets.  An end of segment ``A`` moves forward along
+    ``A``'s line to where that line crosses segment ``B``'s line when: ``B`` is at least
+    ``min_angle_deg`` away from ``A``'s direction; the crossing lies ahead of the end by
+    at most ``min(reach_px, reach_rel * len(A))``; it lies within ``B``'s extent or within
+    ``tol_px`` beyond one of its ends; and at least ``min_cover`` of the pixels on the
+    way (1 px steps) are set in ``band`` (the gap is drawn, not empty paper).  The
+    nearest such crossing wins; an end is never moved backwards.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    band : ndarray
+        ``uint8[h, w]`` map of the drawn strokes (non-zero = drawn).
+    reach_px, reach_rel, tol_px, min_angle_deg, min_cover : float
+        See above.
+
+    Returns
+    -------
+    ndarray
+        ``float64[n, 4]``, the same segments with the ends moved.
+    """
+    segs = np.array(segments, dtype=np.float64).reshape(-1, 4)
+    if len(segs) < 2 or reach_px <= 0:
+        return segs
+    p, q = segs[:, :2].copy(), segs[:, 2:].copy()
+    d = q - p
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.maximum(length, 1e-12)[:, None]
+    sin_min = math.sin(math.radians(min_angle_deg))
+    h, w = band.shape[:2]
+    for i in range(len(segs)):
+        if length[i] <= 0:
+            continue
+        reach = min(reach_px, reach_rel * length[i])
+        for k, (end, sign) in enumerate(((p[i], -1.0), (q[i], 1.0))):
+            ray = sign * u[i]
+            # crossing of A's ray with B's line: (end + s ray - p_B) . n_B = 0
+            n_b = np.stack([-u[:, 1], u[:, 0]], axis=1)
+            denom = n_b @ ray
+            ok = (np.abs(denom) >= sin_min) & (np.arange(len(segs)) != i) & (length > 0)
+            s = np.where(ok, ((p - end) * n_b).sum(axis=1) / np.where(ok, denom, 1.0), -1.0)
+            cross = end + s[:, None] * ray
+            t_b = ((cross - p) * u).sum(axis=1)
+            ok &= (s > 0.5) & (s <= reach) & (t_b >= -tol_px) & (t_b <= length + tol_px)
+            for j in np.flatnonzero(ok)[np.argsort(s[ok], kind="stable")]:
+                steps = np.arange(1, math.ceil(s[j]) + 1, dtype=np.float64)
+                pts = np.rint(end + steps[:, None] * ray).astype(int)
+                inside = (pts[:, 0] >= 0) & (pts[:, 0] < w) & (pts[:, 1] >= 0) & (pts[:, 1] < h)
+                drawn = np.zeros(len(pts), dtype=bool)
+                drawn[inside] = band[pts[inside, 1], pts[inside, 0]] > 0
+                if drawn.mean() >= min_cover:
+                    segs[i, 2 * k : 2 * k + 2] = cross[j]
+                    break
+    return segs
+
+
+
+
+
+def longest_on_band(segments: np.ndarray, band: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The longest unbroken run of each segment on a drawn band, and its share.
+
+    Each segment is sampled every pixel (ends included) and the samples are rounded to
+    pixels (off the image counts as off the band).  The longest run of consecutive
+    samples on the band becomes the segment; its share is its number of samples over
+    the number between the first and the last sample on the band.  A segment that
+    overshoots a stroke's end, or runs on into another stroke after a small gap, keeps
+    its run along the stroke with a share near 1; one that crosses from stroke to stroke
+    over the paper between them has a share well below 1.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    band : ndarray
+        ``uint8[h, w]`` map of the drawn strokes (non-zero = drawn), typically grown by
+        a pixel or two so that a slightly tilted fit of a long stroke stays on it.
+
+    Returns
+    -------
+    runs : ndarray
+        ``float64[n, 4]``, each segment cut to its longest run (unchanged when no
+        sample is on the band).
+    share : ndarray
+        ``float64[n]`` in ``[0, 1]`` (0 when no sample is on the band).
+    """
+    segs = np.array(segments, dtype=np.float64).reshape(-1, 4)
+    h, w = band.shape[:2]
+    share = np.zeros(len(segs))
+    for i, (x1, y1, x2, y2) in enumerate(segs.copy()):
+        n = max(2, math.ceil(math.hypot(x2 - x1, y2 - y1)) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        xi = np.rint(x1 + t * (x2 - x1)).astype(int)
+        yi = np.rint(y1 + t * (y2 - y1)).astype(int)
+        inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
+        on = np.zeros(n, dtype=bool)
+        on[inside] = band[yi[inside], xi[inside]] > 0
+        hits = np.flatnonzero(on)
+        if len(hits) == 0:
+            continue
+        # runs of consecutive on-band samples: starts where the previous one is off
+        edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        k = int(np.argmax(stops - starts))
+        lo, hi = int(starts[k]), int(stops[k]) - 1
+        share[i] = (hi - lo + 1) / (hits[-1] - hits[0] + 1)
+        a, b = t[lo], t[hi]
+        segs[i] = (x1 + a * (x2 - x1), y1 + a * (y2 - y1), x1 + b * (x2 - x1), y1 + b * (y2 - y1))
+    return segs, share
