@@ -212,3 +212,36 @@ def test_bad_options_are_config_errors():
         SyntheticSpec(noise="salt-0.1")
     with pytest.raises(ConfigError, match="cannot place"):
         draw_synthetic(SyntheticSpec(n_objects=40), np.random.default_rng(0))
+
+
+def test_a_layout_that_runs_out_of_room_is_laid_out_again(monkeypatch):
+    """An early placement that leaves no room for a later object restarts the whole image."""
+    import hmlv.vision.datasets.synth as synth
+
+    real_place = synth._place
+    calls = {"n": 0}
+
+    def place_failing_once(label, theta, thickness, spec, placed, rng):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the second object of the first layout finds no room
+            raise synth._NoRoom(len(placed) + 1)
+        return real_place(label, theta, thickness, spec, placed, rng)
+
+    monkeypatch.setattr(synth, "_place", place_failing_once)
+    image = draw_synthetic(ALL, np.random.default_rng(3), labels=["train", "square"])
+    assert [o.label for o in image.objects] == ["train", "square"]
+    assert calls["n"] == 4  # two objects in the failed layout, two in the new one
+    # the failed layout left nothing behind: every dark pixel lies in one of the two boxes
+    ys, xs = np.nonzero(_dark(image.clean))
+    inside = np.zeros(len(xs), dtype=bool)
+    for obj in image.objects:
+        x, y, w, h = obj.bbox
+        inside |= (xs >= x) & (xs < x + w) & (ys >= y) & (ys < y + h)
+    assert len(xs) > 0 and inside.all()
+
+def test_a_crowded_seed_generates_a_whole_set(tmp_path):
+    """Seed 8821 (100 images) once stopped at image 45 ("cannot place 2 objects")."""
+    rng = np.random.default_rng(8821)
+    classes = ("square", "triangle", "cone", "cylinder", "train")
+    generate_synthetic_set(tmp_path, 100, rng, SyntheticSpec(classes=classes, noise="sp-0.01"))
+    assert len(list(tmp_path.glob("*.png"))) == 100

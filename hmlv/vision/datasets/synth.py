@@ -240,6 +240,36 @@ def draw_synthetic(
     if len(rotations) != len(labels):
         raise ConfigError("labels and rotations differ in length")
 
+    for _ in range(_LAYOUT_RESTARTS):
+        try:
+            canvas, objects = _draw_objects(labels, rotations, spec, rng)
+            break
+        except _NoRoom as err:  # an unlucky early placement: lay the whole image out again
+            failed = err.count
+    else:
+        raise ConfigError(
+            f"cannot place {failed} objects without overlap in a {width}x{height} image"
+            " (use fewer objects, a smaller size range or a larger image)"
+        )
+    terms = parse_noise(spec.noise)
+    image = apply_noise(canvas, terms, rng)
+    return SyntheticImage(image, canvas, objects, format_noise(terms))
+
+
+_LAYOUT_RESTARTS = 20
+
+
+class _NoRoom(Exception):
+    """One object found no free place; ``count`` is how many objects were being placed."""
+
+    def __init__(self, count: int) -> None:
+        super().__init__(count)
+        self.count = count
+
+
+def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generator):
+    """Place and draw every object on a fresh canvas (:class:`_NoRoom` when one cannot fit)."""
+    width, height = spec.size
     canvas = np.empty((height, width, 3), dtype=np.uint8)
     canvas[:] = np.asarray(spec.background, dtype=np.uint8)
     placed: list[tuple[float, float, float, float]] = []
@@ -262,9 +292,7 @@ def draw_synthetic(
         objects.append(
             SyntheticObject(label, bbox, float(theta), thickness, shape.segments, shape.arcs)
         )
-    terms = parse_noise(spec.noise)
-    image = apply_noise(canvas, terms, rng)
-    return SyntheticImage(image, canvas, tuple(objects), format_noise(terms))
+    return canvas, tuple(objects)
 
 
 def _place(
@@ -296,10 +324,7 @@ def _place(
             continue
         placed.append(box)
         return translate_shape(shape, left + pad - xmin, top + pad - ymin)
-    raise ConfigError(
-        f"cannot place {len(placed) + 1} objects without overlap in a {width}x{height} image"
-        " (use fewer objects, a smaller size range or a larger image)"
-    )
+    raise _NoRoom(len(placed) + 1)
 
 
 def _near(a: tuple[float, ...], b: tuple[float, ...], gap: float) -> bool:
