@@ -15,7 +15,11 @@ image.  Needs povray.
 Usage::
 
     python benchmarks/bench_detect_render.py [--scenes 20] [--kinect-scenes 3]
-        [--seed 9001] [--keep DIR]
+        [--seed 9001] [--keep DIR] [--images DIR] [--set icub|kinect|all]
+
+``--keep DIR`` renders into ``DIR/icub`` and ``DIR/kinect`` (each only when its
+``truth.json`` is absent, so a second run reuses the set); ``--images DIR`` reuses an
+already rendered ``DIR`` and never renders (the render is slow).
 """
 
 from __future__ import annotations
@@ -119,40 +123,72 @@ def main() -> int:
     parser.add_argument("--scenes", type=int, default=20, help="iCub scenes (3 views each)")
     parser.add_argument("--kinect-scenes", type=int, default=3, help="Kinect scenes (11 views)")
     parser.add_argument("--seed", type=int, default=9001)
-    parser.add_argument("--keep", help="keep the rendered images here")
+    parser.add_argument("--keep", help="render into (or reuse) this directory and keep it")
+    parser.add_argument("--images", help="reuse this already rendered directory (no render)")
+    parser.add_argument("--set", dest="which", choices=("icub", "kinect", "all"),
+                        default="all", help="which data set to run")
     args = parser.parse_args()
-    if shutil.which("povray") is None:
+    sets = ("icub", "kinect") if args.which == "all" else (args.which,)
+    if args.images:
+        work = Path(args.images)
+        for name in sets:
+            if not (work / name / "truth.json").is_file():
+                print(f"error: {work / name / 'truth.json'} is absent", file=sys.stderr)
+                return 2
+    elif shutil.which("povray") is None:
         print("skipped: povray is not installed")
         return 0
-    work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="hmlv-bench-render-"))
+    else:
+        work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="hmlv-bench-render-"))
     try:
-        for name, n in (("icub", args.scenes), ("kinect", args.kinect_scenes)):
+        for name in sets:
+            n = args.scenes if name == "icub" else args.kinect_scenes
             if not (work / name / "truth.json").is_file():
                 subprocess.run(HMLV + ["render", str(work / name), "--set", name, "-n", str(n),
                                        "--seed", str(args.seed)], check=True,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        icub = run(work / "icub", "icub")
-        print(f"icub: {args.scenes} scenes x 3 views, seed {args.seed}, model icub, with AV")
-        print("\n".join(per_view_table(icub, ("cube", "sphere"))))
-        print("\n".join(per_object_accuracy(icub, ("cube", "sphere"))))
-        times = [t for _, _, t in icub]
-        print(f"  seconds per image: median {statistics.median(times):.3f}, "
-              f"mean {statistics.mean(times):.3f}, max {max(times):.3f}")
-        kinect = run(work / "kinect", "real")
-        tp = nd = nt = 0
-        for e, dets, _ in kinect:
-            hit, used = match(e["objects"], dets)
-            tp += sum(ok for _, ok in hit)
-            nd += len(hit)
-            nt += len(e["objects"])
-        times = [t for _, _, t in kinect]
-        print(f"kinect: {args.kinect_scenes} scenes x 11 views, seed {args.seed}, model real")
-        print(f"  all views cube    {_pr(tp, nd, nt)}")
-        print(f"  seconds per image: median {statistics.median(times):.3f}")
+        if "icub" in sets:
+            report_icub(work / "icub")
+        if "kinect" in sets:
+            report_kinect(work / "kinect")
     finally:
-        if not args.keep:
+        if not args.keep and not args.images:
             shutil.rmtree(work, ignore_errors=True)
     return 0
+
+
+def _describe(folder: Path, entries) -> str:
+    """Scene count and origin of a rendered set (its seed when truth.json records one)."""
+    truth = json.loads((folder / "truth.json").read_text())
+    scenes = len({e["image"].rsplit("_", 1)[0] for e, _, _ in entries})
+    origin = f"seed {truth['seed']}" if "seed" in truth else str(folder)
+    return f"{scenes} scenes, {origin}"
+
+
+def report_icub(folder: Path) -> None:
+    """Per-view and per-object table of an iCub set."""
+    icub = run(folder, "icub")
+    print(f"icub: {_describe(folder, icub)}, x 3 views, model icub, with AV")
+    print("\n".join(per_view_table(icub, ("cube", "sphere"))))
+    print("\n".join(per_object_accuracy(icub, ("cube", "sphere"))))
+    times = [t for _, _, t in icub]
+    print(f"  seconds per image: median {statistics.median(times):.3f}, "
+          f"mean {statistics.mean(times):.3f}, max {max(times):.3f}")
+
+
+def report_kinect(folder: Path) -> None:
+    """Cube precision and recall over every view of a Kinect set."""
+    kinect = run(folder, "real")
+    tp = nd = nt = 0
+    for e, dets, _ in kinect:
+        hit, used = match(e["objects"], dets)
+        tp += sum(ok for _, ok in hit)
+        nd += len(hit)
+        nt += len(e["objects"])
+    times = [t for _, _, t in kinect]
+    print(f"kinect: {_describe(folder, kinect)}, x 11 views, model real")
+    print(f"  all views cube    {_pr(tp, nd, nt)}")
+    print(f"  seconds per image: median {statistics.median(times):.3f}")
 
 
 if __name__ == "__main__":

@@ -18,10 +18,42 @@ from dataclasses import dataclass, field
 from hmlv.errors import ConfigError
 from hmlv.hierarchy.parts import iou
 
-__all__ = ["Detection", "Priors", "QUADRANTS", "parse_quadrant_prior", "final_map",
+__all__ = ["Detection", "DecisionRule", "Priors", "QUADRANTS", "parse_quadrant_prior", "final_map",
            "quadrant_box", "quadrant_of", "plan_active_vision", "expand_box", "merge_boxes"]
 
 QUADRANTS = ("tl", "tr", "bl", "br")
+
+
+@dataclass(frozen=True)
+class DecisionRule:
+    """A model's settings of the final decision (manifest ``decision`` entry).
+
+    Parameters
+    ----------
+    tie : float
+        Candidates are ranked by ``probability + tie * quality``: readings whose
+        probabilities differ by less than ``tie`` are ordered by how well the image
+        supports their parts.  0: by probability alone.
+    inside : float or None
+        Two candidates of one label also compete for one region when at least this
+        fraction of the smaller box lies inside the larger one, whatever their IoU
+        (two readings of one cube: a face and a box, or a box and its shadow).
+        ``None``: boxes compete by IoU alone.
+    min_quality : float
+        Candidates whose quality is below this are no detections (0: all are).
+    """
+
+    tie: float = 0.0
+    inside: float | None = None
+    min_quality: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.tie < 0:
+            raise ConfigError(f"decision tie must be >= 0, not {self.tie}")
+        if self.inside is not None and not 0.0 < self.inside <= 1.0:
+            raise ConfigError(f"decision inside must lie in (0, 1], not {self.inside}")
+        if not 0.0 <= self.min_quality <= 1.0:
+            raise ConfigError(f"decision min_quality must lie in [0, 1], not {self.min_quality}")
 
 
 @dataclass(frozen=True)
@@ -35,6 +67,19 @@ class Detection:
     parts: tuple[str, ...]
     primitives: frozenset = field(default_factory=frozenset)
     atom: str = ""
+    #: how well the image supports its parts, in [0, 1] (see
+    #: :mod:`hmlv.vision.routines.quality`); 1 when the model grades no part
+    quality: float = 1.0
+    #: the score the final MAP orders by (``None``: the probability); the runner sets
+    #: ``probability + tie * quality`` when the model's decision has a ``tie``
+    rank: float | None = None
+    #: the decision settings of the model that produced it (``None``: the defaults)
+    rule: DecisionRule | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def score(self) -> float:
+        """The final MAP's ordering score (:attr:`rank`, else the probability)."""
+        return self.probability if self.rank is None else self.rank
 
     def to_json(self) -> dict:
         """The detection in the ``hmlv detect`` JSON schema."""
@@ -127,19 +172,45 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     list of Detection
         The winners, most probable first.
     """
+    # a reading too poorly supported to be an object explains nothing either
+    candidates = [c for c in candidates if c.quality >= (c.rule or DecisionRule()).min_quality]
     wholes = []
     for cand in candidates:
         explained = any(other is not cand and _explains(other, cand) for other in candidates)
         if not explained:
             wholes.append(cand)
-    order = sorted(wholes, key=lambda d: (-d.probability, -len(d.primitives),
+    order = sorted(wholes, key=lambda d: (-d.score, -d.probability, -len(d.primitives),
                                           -d.bbox[2] * d.bbox[3], d.label, d.parts))
     kept: list[Detection] = []
     for cand in order:
+        rule = cand.rule or DecisionRule()
         if all(iou(cand.bbox, k.bbox) < region_iou and not _shares(k, cand, share)
-               for k in kept):
+               and not _nested(k, cand, rule.inside) for k in kept):
             kept.append(cand)
-    return kept
+    return sorted(kept, key=lambda d: (-d.probability, -d.score))
+
+
+def inside_fraction(a, b) -> float:
+    """Fraction of box ``a``'s area that lies inside box ``b`` (0 for an empty ``a``).
+
+    Examples
+    --------
+    >>> inside_fraction((0, 0, 10, 10), (5, 0, 20, 20))
+    0.5
+    """
+    iw = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
+    ih = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
+    area = a[2] * a[3]
+    return float(iw * ih / area) if area > 0 else 0.0
+
+
+def _nested(a: Detection, b: Detection, fraction: float | None) -> bool:
+    """Whether two candidates of one label have the smaller box at least ``fraction``
+    inside the larger one (``None``: never)."""
+    if fraction is None or a.label != b.label:
+        return False
+    small, large = (a, b) if a.bbox[2] * a.bbox[3] <= b.bbox[2] * b.bbox[3] else (b, a)
+    return inside_fraction(small.bbox, large.bbox) >= fraction
 
 
 def _shares(a: Detection, b: Detection, fraction: float | None) -> bool:

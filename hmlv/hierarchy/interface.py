@@ -34,14 +34,19 @@ class InterfaceRule:
     max_parts : int or None
         hmlv's guard against combinatorial growth: at most this many atoms of one
         query predicate are propagated per layer (per region when :func:`select`
-        is given regions), the most probable first (ties in candidate order).
-        ``None``: no limit (the thesis's rule alone).
+        is given regions), the best ranked first (see ``tie``; remaining ties in
+        candidate order).  ``None``: no limit (the thesis's rule alone).
+    tie : float
+        How the cap ranks atoms when :func:`select` is given their quality (in
+        [0, 1]): by ``p + tie * quality``, so a better supported part outranks a
+        more probable one by less than ``tie``.  0: by probability alone.
     """
 
     factor: float = 0.75
     min_probability: float = 0.5
     scope: str = "predicate"
     max_parts: int | None = None
+    tie: float = 0.0
 
     def __post_init__(self) -> None:
         if self.scope not in ("predicate", "layer"):
@@ -53,6 +58,21 @@ class InterfaceRule:
             raise ConfigError(f"interface max_parts must be >= 1, not {self.max_parts}")
         if self.factor < 0:
             raise ConfigError(f"interface factor must be >= 0, not {self.factor}")
+        if self.tie < 0:
+            raise ConfigError(f"interface tie must be >= 0, not {self.tie}")
+
+    def rank(self, probabilities, quality=None) -> np.ndarray:
+        """The cap's ranking score of each atom: ``p + tie * quality`` (``p`` without quality).
+
+        Examples
+        --------
+        >>> InterfaceRule(tie=0.1).rank([0.6, 0.65], [1.0, 0.2]).round(3).tolist()
+        [0.7, 0.67]
+        """
+        p = np.asarray(probabilities, dtype=np.float64)
+        if quality is None or self.tie == 0:
+            return p
+        return p + self.tie * np.asarray(quality, dtype=np.float64)
 
 
 def threshold_value(probabilities: np.ndarray, factor: float = 0.75) -> float:
@@ -70,7 +90,7 @@ def threshold_value(probabilities: np.ndarray, factor: float = 0.75) -> float:
 
 
 def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | None = None,
-           regions: np.ndarray | None = None) -> np.ndarray:
+           regions: np.ndarray | None = None, quality: np.ndarray | None = None) -> np.ndarray:
     """Boolean mask of the outputs the interface function propagates (eq. 3.7).
 
     An output is kept when ``p >= thresh`` and ``p >= rule.min_probability``,
@@ -83,6 +103,12 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
     probable outputs (all corner pairs have one marginal) are otherwise cut in
     grounding order, so the objects grounded first take the whole cap and a later
     object loses its parts.  ``None``: one region.
+
+    ``quality`` (one score in [0, 1] per output, e.g. from
+    :mod:`hmlv.vision.routines.quality`) orders the cap by :meth:`InterfaceRule.rank`
+    instead of by probability alone: which equally probable parts are propagated is
+    then decided by how well the image supports them, not by grounding order.  It
+    never changes which outputs pass the threshold.
     """
     p = np.asarray(probabilities, dtype=np.float64)
     keep = np.zeros(p.shape, dtype=bool)
@@ -92,6 +118,7 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
         labels = np.zeros(p.shape, dtype=np.int64)
     else:
         _, labels = np.unique(np.asarray(groups), return_inverse=True)
+    score = rule.rank(p, quality)
     for g in np.unique(labels):
         members = labels == g
         thresh = threshold_value(p[members], rule.factor)
@@ -102,7 +129,7 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
         for cell in np.unique(cells[members]):
             kept = np.flatnonzero(keep & members & (cells == cell))
             if len(kept) > rule.max_parts:
-                order = kept[np.argsort(-p[kept], kind="stable")]
+                order = kept[np.argsort(-score[kept], kind="stable")]
                 keep[order[rule.max_parts:]] = False
     return keep
 

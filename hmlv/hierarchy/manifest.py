@@ -17,8 +17,10 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hmlv.errors import ModelError, SourceSpan, did_you_mean
+from hmlv.errors import ConfigError, ModelError, SourceSpan, did_you_mean
+from hmlv.hierarchy.decision import DecisionRule
 from hmlv.hierarchy.interface import InterfaceRule
+from hmlv.vision.routines.quality import get_quality
 
 __all__ = [
     "MANIFEST_NAME",
@@ -72,10 +74,13 @@ class EvidenceSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """A query predicate of a layer; ``cast`` names the kind it becomes (empty: none)."""
+    """A query predicate of a layer; ``cast`` names the kind it becomes (empty: none);
+    ``quality`` names a part-quality score of :mod:`hmlv.vision.routines.quality` that
+    grades its atoms (empty: the atoms inherit the lowest quality of their parts)."""
 
     predicate: str
     cast: str = ""
+    quality: str = ""
 
 
 @dataclass(frozen=True)
@@ -123,6 +128,7 @@ class Manifest:
     roi_margin: float = 0.5
     roi_min: float = 48.0
     description: str = ""
+    decision: DecisionRule = field(default_factory=lambda: DecisionRule())
 
     def kind_of_type(self, type_name: str) -> Kind | None:
         """The kind whose constants have Alchemy type ``type_name`` (``None`` if none)."""
@@ -176,17 +182,43 @@ def _need(obj: dict, key: str, typ, where: str, path: Path, text: str):
     return value
 
 
+#: keys each manifest entry may have (a misspelt key is an error, not a silent default)
+_KEYS = {
+    "manifest": {"format", "name", "description", "preset", "interface", "soft_evidence",
+                 "decision", "kinds", "layers", "objects"},
+    "interface": {"factor", "min_probability", "scope", "max_parts", "tie"},
+    "soft_evidence": {"weight_bound"},
+    "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality"},
+    "kind": {"type", "predicate", "layer0", "prefix", "geometry"},
+    "layer": {"file", "interface", "inputs", "evidence", "outputs"},
+    "evidence": {"predicate", "routine"},
+    "output": {"predicate", "cast", "quality"},
+    "object": {"label", "predicate"},
+}
+
+
+def _check_keys(entry: dict, what: str, path: Path, text: str) -> None:
+    """Raise :class:`ModelError` for a key of ``entry`` that a ``what`` entry cannot have."""
+    allowed = _KEYS[what]
+    for key in entry:
+        if key not in allowed and not key.startswith("_"):
+            raise ModelError(f"unknown key '{key}' in a {what} entry"
+                             f"{did_you_mean(key, sorted(allowed))}", _span(path, text, key))
+
+
 def _rule(entry: dict, base: InterfaceRule, path: Path, text: str) -> InterfaceRule:
     """An interface rule from a manifest entry, defaults from ``base``."""
     if not isinstance(entry, dict):
         raise ModelError("'interface' must be an object", _span(path, text, "interface"))
+    _check_keys(entry, "interface", path, text)
     try:
         max_parts = entry.get("max_parts", base.max_parts)
         return InterfaceRule(factor=float(entry.get("factor", base.factor)),
                              min_probability=float(entry.get("min_probability",
                                                              base.min_probability)),
                              scope=str(entry.get("scope", base.scope)),
-                             max_parts=None if max_parts is None else int(max_parts))
+                             max_parts=None if max_parts is None else int(max_parts),
+                             tie=float(entry.get("tie", base.tie)))
     except (TypeError, ValueError) as error:
         message = getattr(error, "message", str(error))
         raise ModelError(f"bad interface entry: {message}", _span(path, text, "interface")
@@ -218,11 +250,13 @@ def load_manifest(model: str | Path) -> Manifest:
                          SourceSpan(str(path), error.lineno, error.colno, None, line)) from None
     if not isinstance(data, dict):
         raise ModelError("manifest must be a JSON object", SourceSpan(str(path), 1, 1))
+    _check_keys(data, "manifest", path, text)
 
     kinds: dict[str, Kind] = {}
     for name, spec in _need(data, "kinds", dict, "manifest", path, text).items():
         if not isinstance(spec, dict):
             raise ModelError(f"kind '{name}' must be an object", _span(path, text, name))
+        _check_keys(spec, "kind", path, text)
         kind = Kind(name=name,
                     type=_need(spec, "type", str, f"kind {name}", path, text),
                     predicate=_need(spec, "predicate", str, f"kind {name}", path, text),
@@ -243,6 +277,7 @@ def load_manifest(model: str | Path) -> Manifest:
         where = f"layer {index}"
         if not isinstance(raw, dict):
             raise ModelError(f"{where} must be an object", _span(path, text, "layers"))
+        _check_keys(raw, "layer", path, text)
         file_name = _need(raw, "file", str, where, path, text)
         layer_path = directory / file_name
         if not layer_path.is_file():
@@ -259,15 +294,24 @@ def load_manifest(model: str | Path) -> Manifest:
         evidence = []
         for item in raw.get("evidence", []):
             pred = _need(item, "predicate", str, f"evidence of {where}", path, text)
+            _check_keys(item, "evidence", path, text)
             evidence.append(EvidenceSpec(pred, str(item.get("routine", pred))))
         outputs = []
         for item in _need(raw, "outputs", list, where, path, text):
             pred = _need(item, "predicate", str, f"output of {where}", path, text)
+            _check_keys(item, "output", path, text)
             cast = str(item.get("cast", ""))
             if cast and cast not in kinds:
                 raise ModelError(f"output '{pred}' is cast to unknown kind '{cast}'"
                                  f"{did_you_mean(cast, kinds)}", _span(path, text, cast))
-            outputs.append(OutputSpec(pred, cast))
+            quality = str(item.get("quality", ""))
+            if quality:
+                try:
+                    get_quality(quality)
+                except ConfigError as error:
+                    raise ModelError(f"output '{pred}' names an {error.message}",
+                                     _span(path, text, quality)) from None
+            outputs.append(OutputSpec(pred, cast, quality))
         if not outputs:
             raise ModelError(f"{where} has no output predicates", _span(path, text, file_name))
         produced.update(o.cast for o in outputs if o.cast)
@@ -278,6 +322,7 @@ def load_manifest(model: str | Path) -> Manifest:
     objects = []
     for item in _need(data, "objects", list, "manifest", path, text):
         label = _need(item, "label", str, "object", path, text)
+        _check_keys(item, "object", path, text)
         pred = _need(item, "predicate", str, f"object {label}", path, text)
         if pred not in all_outputs:
             raise ModelError(f"object '{label}' names '{pred}', which is no layer's output"
@@ -286,6 +331,19 @@ def load_manifest(model: str | Path) -> Manifest:
 
     soft = data.get("soft_evidence", {})
     decision = data.get("decision", {})
+    for what, entry in (("soft_evidence", soft), ("decision", decision)):
+        if not isinstance(entry, dict):
+            raise ModelError(f"'{what}' must be an object", _span(path, text, what))
+        _check_keys(entry, what, path, text)
+    try:
+        rule_of_decision = DecisionRule(
+            tie=float(decision.get("tie", 0.0)),
+            inside=None if decision.get("inside") is None else float(decision["inside"]),
+            min_quality=float(decision.get("min_quality", 0.0)))
+    except (TypeError, ValueError) as error:
+        message = getattr(error, "message", str(error))
+        raise ModelError(f"bad decision entry: {message}", _span(path, text, "decision")
+                         ) from None
     return Manifest(
         directory=directory, name=str(data.get("name", directory.name)),
         preset=str(data.get("preset", directory.name)), kinds=kinds, layers=tuple(layers),
@@ -295,4 +353,5 @@ def load_manifest(model: str | Path) -> Manifest:
         roi_margin=float(decision.get("roi_margin", 0.5)),
         roi_min=float(decision.get("roi_min", 48.0)),
         description=str(data.get("description", "")),
+        decision=rule_of_decision,
     )

@@ -51,6 +51,9 @@ class Part:
         The output predicate that produced it (empty for primitives).
     layer : int
         Index of the layer that produced it (0 for primitives).
+    quality : float
+        How well the image supports it, in [0, 1] (1 for primitives and for parts of
+        a model that grades none; see :func:`hmlv.hierarchy.runner.atom_quality`).
     """
 
     name: str
@@ -61,6 +64,7 @@ class Part:
     primitives: frozenset = frozenset()
     predicate: str = ""
     layer: int = 0
+    quality: float = 1.0
 
     def bbox(self) -> tuple[float, float, float, float]:
         """``(x, y, w, h)`` of the geometry."""

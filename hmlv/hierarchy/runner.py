@@ -126,13 +126,16 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
         atoms = [(pred, args) for pred, tuples in problem.candidates.items() for args in tuples]
         probs = np.array([marginals.get(_text(pred, args), 0.0) for pred, args in atoms])
         groups = np.array([a[0] for a in atoms], dtype=object) if atoms else None
-        keep = select(probs, spec.interface or manifest.interface, groups)
-        kept_names = []
         outputs = {o.predicate: o for o in spec.outputs}
-        # most probable first, so that a duplicate keeps the best atom's probability
-        order = sorted(range(len(atoms)), key=lambda i: -probs[i])
+        quality = atom_quality(problem, parts_by_kind, tolerances)
+        rule = spec.interface or manifest.interface
+        keep = select(probs, rule, groups, quality=quality)
+        score = rule.rank(probs, quality)
+        kept_names = []
+        # best ranked first, so that a duplicate keeps the best atom's probability
+        order = sorted(range(len(atoms)), key=lambda i: (-score[i], -probs[i]))
         for i in order:
-            (pred, args), p = atoms[i], probs[i]
+            (pred, args), p, q = atoms[i], probs[i], float(quality[i])
             if not keep[i]:
                 continue
             kept_names.append(_text(pred, args))
@@ -147,14 +150,16 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
                 counters[kind.name] = counters.get(kind.name, 0) + 1
                 geom = compose_geometry(kind.geometry, [c.geometry for c in children])
                 part = Part(f"{kind.prefix}{counters[kind.name]}", kind.name, geom, float(p),
-                            tuple(args), prims, pred, spec.index)
+                            tuple(args), prims, pred, spec.index, q)
                 parts_by_kind.setdefault(kind.name, []).append(part)
                 propagated.append(part)
             obj = manifest.object_of(pred)
             if obj is not None:
                 box = bbox_of(UnionGeometry(tuple(c.geometry for c in children)))
+                decision = manifest.decision
+                rank = float(p) + decision.tie * q if decision.tie else None
                 candidates.append(Detection(obj.label, box, float(p), tuple(args), prims,
-                                            _text(pred, args)))
+                                            _text(pred, args), q, rank, decision))
         t3 = time.perf_counter()
         reports.append(LayerReport(spec.name, sum(len(v) for v in problem.constants.values()),
                                    problem.n_candidates, marginals, tuple(kept_names),
@@ -162,6 +167,48 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
                                     "interface": t3 - t2}))
         problems.append(problem)
     return HierarchyResult(candidates, propagated, reports, problems)
+
+
+def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], tolerances
+                 ) -> np.ndarray:
+    """Quality in [0, 1] of every candidate atom of ``problem``, in candidate order.
+
+    An output whose manifest entry names a ``quality`` score
+    (:mod:`hmlv.vision.routines.quality`) is graded by it, on its arguments' geometry
+    and the layer-0 primitives of the score's context kind; any other atom inherits
+    the lowest quality of the parts it is made of (layer-0 primitives have 1).
+    """
+    from hmlv.vision.routines import as_array
+    from hmlv.vision.routines.quality import get_quality
+
+    outputs = {o.predicate: o for o in problem.layer.outputs}
+    graded = any(p.quality != 1.0 for p in problem.parts.values())
+    out = []
+    for pred, tuples in problem.candidates.items():
+        spec = outputs[pred]
+        if not tuples:
+            continue
+        if not spec.quality:
+            if not graded:
+                out.append(np.ones(len(tuples)))
+                continue
+            out.append(np.array([min((problem.parts[a].quality for a in args), default=1.0)
+                                 for args in tuples], dtype=np.float64))
+            continue
+        score = get_quality(spec.quality)
+        columns = [[problem.parts[args[k]].geometry for args in tuples]
+                   for k in range(len(tuples[0]))]
+        kinds = tuple(c[0].kind for c in columns)
+        if kinds != score.arg_kinds:
+            raise ConfigError(f"part quality '{spec.quality}' grades atoms over "
+                              f"({', '.join(score.arg_kinds)}), not the "
+                              f"({', '.join(kinds)}) of '{pred}'")
+        context = [p.geometry for parts in parts_by_kind.values() for p in parts
+                   if p.layer == 0 and p.geometry.kind == score.context]
+        ctx = as_array(context) if context else np.zeros((0, 4))
+        out.append(np.clip(np.asarray(score.func([as_array(c) for c in columns], ctx,
+                                                 tolerances), dtype=np.float64), 0.0, 1.0))
+    return np.concatenate(out) if out else np.zeros(0)
 
 
 def _text(pred: str, args) -> str:

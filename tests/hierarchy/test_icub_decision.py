@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hmlv.errors import ConfigError
-from hmlv.hierarchy.decision import Detection, final_map
+from hmlv.hierarchy.decision import DecisionRule, Detection, final_map
 from hmlv.hierarchy.interface import InterfaceRule, region_labels, select
 
 
@@ -72,3 +72,51 @@ def iou_of(a: Detection, b: Detection) -> float:
     from hmlv.hierarchy.parts import iou
 
     return iou(a.bbox, b.bbox)
+
+
+def _graded(box, prims, parts, p, q, rule):
+    return Detection("cube", box, p, tuple(parts), frozenset(prims), quality=q,
+                     rank=p + rule.tie * q, rule=rule)
+
+
+RULE = DecisionRule(tie=0.2, inside=0.6, min_quality=0.5)
+
+
+def test_second_reading_inside_an_accepted_cube_is_suppressed():
+    whole = _graded((100, 100, 80, 90), "abcdefgh", ["SC1", "LS1"], 0.640, 0.95, RULE)
+    # a face-only reading: IoU 40 / 90 < region_iou, no common part, 1 of 6 strokes
+    # shared, but its box lies wholly inside the cube's
+    face = _graded((100, 100, 80, 40), "aijklm", ["SC2", "LS2"], 0.646, 0.90, RULE)
+    assert iou_of(whole, face) < 0.5
+    assert [d.parts for d in final_map([face, whole])] == [("SC1", "LS1")]
+    # the same two without the model's rule: both stay (boxes alone, no nesting test)
+    plain = [Detection(d.label, d.bbox, d.probability, d.parts, d.primitives)
+             for d in (face, whole)]
+    assert len(final_map(plain)) == 2
+
+
+def test_two_neighbouring_cubes_stay_two_and_a_box_over_both_loses():
+    left = _graded((100, 100, 80, 90), "abcdefgh", ["SC1", "LS1"], 0.640, 0.95, RULE)
+    right = _graded((175, 105, 80, 85), "ijklmnop", ["SC2", "LS2"], 0.641, 0.90, RULE)
+    # touching boxes: 5 px of 80 overlap, far below the 0.6 nesting fraction
+    assert [d.parts for d in final_map([left, right])] == [("SC2", "LS2"), ("SC1", "LS1")]
+    # a reading spanning both (square of one, L of the other): its depth edges have no
+    # segments, so it grades lower and the two cubes, each mostly inside it, beat it
+    span = _graded((100, 100, 155, 90), "abcdmnop", ["SC3", "LS3"], 0.646, 0.55, RULE)
+    assert sorted(d.parts for d in final_map([span, left, right])) == [
+        ("SC1", "LS1"), ("SC2", "LS2")]
+
+
+def test_ties_go_to_the_better_supported_reading_and_weak_ones_are_dropped():
+    a = _graded((100, 100, 80, 90), "abcdefgh", ["SC1", "LS1"], 0.646, 0.60, RULE)
+    b = _graded((104, 98, 78, 92), "abcdefgi", ["SC2", "LS1"], 0.641, 0.95, RULE)
+    assert [d.parts for d in final_map([a, b])] == [("SC2", "LS1")]
+    # a probability lead of 0.2 * (0.95 - 0.60) = 0.07 or more would win instead
+    c = _graded((104, 98, 78, 92), "abcdefgi", ["SC3", "LS1"], 0.646 + 0.08, 0.60, RULE)
+    assert [d.parts for d in final_map([b, c])] == [("SC3", "LS1")]
+    weak = _graded((300, 100, 80, 90), "qrstuvwx", ["SC9", "LS9"], 0.70, 0.49, RULE)
+    assert final_map([weak]) == []
+    with pytest.raises(ConfigError):
+        DecisionRule(inside=1.5)
+    with pytest.raises(ConfigError):
+        DecisionRule(min_quality=-0.1)

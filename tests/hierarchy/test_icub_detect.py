@@ -88,9 +88,10 @@ def test_fresh_render_spheres_found_in_every_view_and_never_on_cubes(fresh):
                 assert _matches(d, entry["objects"]), (entry["image"], d.bbox)
 
 
-@pytest.mark.xfail(reason="issue 6: cube recall on fresh renders is about 0.6 per view: "
-                          "tied corner pairs are capped at max_parts per image in grounding "
-                          "order, so the cubes grounded last lose their parts", strict=False)
+@pytest.mark.xfail(reason="issue 6: cube recall on fresh renders is 0.73-0.95 per view: "
+                          "a cube whose face edges are not found as segments (low-contrast "
+                          "faces) grades below the decision's min_quality, and a large cube's "
+                          "oblique faces can miss the perpendicular tolerance", strict=False)
 def test_fresh_render_every_cube_found_in_each_view(fresh):
     """Thesis Table 4.5's goal: every cube of every view (3 scenes x 3 views)."""
     missed = [(e["image"], o["bbox"]) for e, r in fresh for o in e["objects"]
@@ -99,9 +100,9 @@ def test_fresh_render_every_cube_found_in_each_view(fresh):
     assert not missed
 
 
-@pytest.mark.xfail(reason="issue 6: per-object cube accuracy is 0.7-0.8 on fresh seeds "
-                          "(passes on this fixture's seed; corner pairs capped at max_parts "
-                          "with tied marginals)", strict=False)
+@pytest.mark.xfail(reason="issue 6: per-object cube accuracy is about 1.0 on fresh seeds "
+                          "since parts are graded, but a cube missed in all three views "
+                          "remains possible", strict=False)
 def test_fresh_render_every_object_found_in_some_view(fresh):
     """Thesis Table 4.6: an object counts when any of the three views detects it."""
     n = len(fresh[0][0]["objects"])

@@ -11,6 +11,10 @@ sector | line)``) are all in :data:`SIGNATURES`, keyed by ``(name, arg_kinds)``,
 :func:`evaluate_pairs` evaluates a binary routine on all pairs of two lists; the
 line, corner-pair, sector and corner routines do it with numpy broadcasting.
 
+Graded scores of how well the image supports a part (which order equally probable
+parts under a layer's cap and the readings of the final decision) live in
+:mod:`hmlv.vision.routines.quality`.
+
 Argument kinds are the ``kind`` attributes of the geometry types: ``line``,
 ``sector``, ``corner``, ``texture``, ``lstruct``, ``triangletwosides``, ``cyllines``,
 ``cylsectors``, ``cpair``, ``cpairlstruct``, ``square`` (cube face),

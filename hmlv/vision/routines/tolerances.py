@@ -93,3 +93,12 @@ class Tolerances:
     texture_homogeneity_min: float = 0.3
     #: formsCube: smallest area of the L's parallelogram relative to the texture area
     cube_cover_min: float = 0.3
+    #: part quality (edge support): largest distance of a supporting segment's ends from
+    #: the supported edge's line
+    support_px: float = 5.0
+    #: part quality (edge support): largest angle between a supporting segment and the edge
+    support_deg: float = 12.0
+    #: part quality (box): smallest ratio shorter/longer of two opposite sides of the face
+    box_face_ratio_min: float = 0.5
+    #: part quality (box): largest deviation of an interior angle of the face from 90 degrees
+    box_face_angle_deg: float = 45.0

@@ -1,0 +1,310 @@
+"""Graded quality of object parts: how well a part is supported by the image's segments.
+
+The spatial routines answer true or false within tolerances, so every candidate that
+passes them gets the same marginal (all corner pairs of an image are equally
+probable).  The runner still has to choose which of them to propagate when there are
+more than a layer's part cap (``interface.max_parts``); these scores, in ``[0, 1]``,
+say which candidates the layer-0 segments support best.  They never enter the MLN:
+they only order equally probable parts (see ``mln_files/README.md``, Part quality).
+
+Each score is a vectorised function ``score(args, context, tol) -> float[n]``: ``args``
+holds one row array (:func:`hmlv.vision.routines.as_array`) per argument of the graded
+atoms, ``context`` the rows of the layer-0 primitives it reads; :data:`QUALITIES` maps
+a manifest name to it with the argument kinds and the context kind.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from hmlv.errors import ConfigError, did_you_mean
+from hmlv.vision.routines.tolerances import Tolerances
+
+__all__ = ["Quality", "QUALITIES", "get_quality", "junction_score", "edge_support",
+           "corner_pair_quality", "box_edges", "hidden_corner_depth", "face_side_ratio",
+           "face_angle_deviation",
+           "box_quality"]
+
+
+@dataclass(frozen=True)
+class Quality:
+    """A part-quality score.
+
+    Attributes
+    ----------
+    name : str
+        The name a manifest output's ``quality`` entry gives.
+    arg_kinds : tuple of str
+        Geometry kinds of the graded atom's arguments (``("corner", "corner")``).
+    context : str
+        Geometry kind of the layer-0 primitives it reads (``line``).
+    func : callable
+        ``func(args, context, tol) -> float[n]`` on row arrays.
+    """
+
+    name: str
+    arg_kinds: tuple[str, ...]
+    context: str
+    func: Callable[[list[np.ndarray], np.ndarray, Tolerances], np.ndarray]
+
+
+def junction_score(points: np.ndarray, lines: np.ndarray, radius: float) -> np.ndarray:
+    """``max(0, 1 - d / radius)``, ``d`` the distance of each point to the nearest line end.
+
+    A corner of an object's outline is where its edge segments end; a corner that the
+    detector fires on halfway along an edge is far from every segment end.
+
+    Examples
+    --------
+    >>> junction_score(np.array([[0.0, 0.0], [5.0, 0.0], [50.0, 0.0]]),
+    ...                np.array([[0.0, 1.0, 0.0, 40.0]]), 10.0).round(2).tolist()
+    [0.9, 0.49, 0.0]
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    ln = np.asarray(lines, dtype=np.float64).reshape(-1, 4)
+    if not len(p) or not len(ln) or radius <= 0:
+        return np.zeros(len(p))
+    ends = np.concatenate([ln[:, 0:2], ln[:, 2:4]])
+    d = np.hypot(p[:, None, 0] - ends[None, :, 0], p[:, None, 1] - ends[None, :, 1]).min(axis=1)
+    return np.clip(1.0 - d / radius, 0.0, 1.0)
+
+
+def _project(points: np.ndarray, origins: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """``out[i, j] = (points[j] - origins[i]) . axes[i]``."""
+    return ((points[None, :, 0] - origins[:, None, 0]) * axes[:, None, 0]
+            + (points[None, :, 1] - origins[:, None, 1]) * axes[:, None, 1])
+
+
+def edge_support(segments: np.ndarray, lines: np.ndarray, dist_px: float, angle_deg: float
+                 ) -> np.ndarray:
+    """Fraction of each segment ``[x1, y1, x2, y2]`` covered by lines lying along it.
+
+    A line lies along a segment when their directions differ by at most ``angle_deg``
+    and both its ends are within ``dist_px`` of the segment's support line; its
+    projection onto the segment (clipped to it) covers that stretch.  Overlapping
+    stretches of several lines are counted once.
+
+    Examples
+    --------
+    >>> seg = np.array([[0.0, 0.0, 100.0, 0.0]])
+    >>> lines = np.array([[10.0, 1.0, 50.0, 1.0], [40.0, -1.0, 70.0, 0.0],
+    ...                   [0.0, 0.0, 0.0, 90.0]])
+    >>> edge_support(seg, lines, 3.0, 10.0).round(2).tolist()
+    [0.6]
+    """
+    s = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    ln = np.asarray(lines, dtype=np.float64).reshape(-1, 4)
+    out = np.zeros(len(s))
+    if not len(s) or not len(ln):
+        return out
+    p, d = s[:, 0:2], s[:, 2:4] - s[:, 0:2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.maximum(length, 1e-12)[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    a, b = ln[:, 0:2], ln[:, 2:4]
+    ld = b - a
+    llen = np.maximum(np.hypot(ld[:, 0], ld[:, 1]), 1e-12)
+    cos = np.abs(u @ ld.T) / llen[None, :]
+    parallel = cos >= np.cos(np.radians(angle_deg)) - 1e-12
+    off_a, off_b = np.abs(_project(a, p, n)), np.abs(_project(b, p, n))
+    along = parallel & (off_a <= dist_px) & (off_b <= dist_px)
+    ta, tb = _project(a, p, u), _project(b, p, u)
+    lo = np.clip(np.minimum(ta, tb), 0.0, length[:, None])
+    hi = np.clip(np.maximum(ta, tb), 0.0, length[:, None])
+    for i in np.flatnonzero(along.any(axis=1) & (length > 0)).tolist():
+        j = np.flatnonzero(along[i] & (hi[i] > lo[i]))
+        if not len(j):
+            continue
+        order = np.argsort(lo[i, j], kind="stable")
+        starts, ends = lo[i, j][order], hi[i, j][order]
+        covered, reach = 0.0, -np.inf
+        for st, en in zip(starts.tolist(), ends.tolist(), strict=True):
+            if en <= reach:
+                continue
+            covered += en - max(st, reach)
+            reach = en
+        out[i] = covered / length[i]
+    return out
+
+
+def corner_pair_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances
+                        ) -> np.ndarray:
+    """How much a corner pair looks like one edge of an outline (``args``: the two
+    corners' ``[x, y]`` rows).
+
+    The product of the pair's :func:`edge_support` (lines along it within ``support_px``
+    and ``support_deg``) and the :func:`junction_score` of its two corners
+    (radius ``meet_px``): a pair of segment-end corners joined by a segment scores
+    near 1; corners picked halfway along an edge, or joined by nothing, near 0.
+    """
+    c1 = np.asarray(args[0], dtype=np.float64).reshape(-1, 2)
+    c2 = np.asarray(args[1], dtype=np.float64).reshape(-1, 2)
+    support = edge_support(np.hstack([c1, c2]), lines, tol.support_px, tol.support_deg)
+    return support * junction_score(c1, lines, tol.meet_px) * junction_score(c2, lines,
+                                                                             tol.meet_px)
+
+
+def _match_l(sq: np.ndarray, lp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each square ``[n, 4, 2]`` and L ``[n, 3, 2]``: the square's corner indices
+    ``(k - s, k, k + s, k + 2)`` whose first three shifts to the L's points agree best
+    (the matching of ``isTranslated``), ``[n, 4]``, and that mean shift ``[n, 2]``."""
+    n = len(sq)
+    best = np.full(n, np.inf)
+    index = np.zeros((n, 4), dtype=np.int64)
+    shift = np.zeros((n, 2))
+    for k in range(4):
+        for step in (1, -1):
+            idx = [(k - step) % 4, k, (k + step) % 4, (k + 2) % 4]
+            shifts = lp - sq[:, idx[:3], :]
+            t = shifts.mean(axis=1)
+            dev = np.linalg.norm(shifts - t[:, None, :], axis=2).max(axis=1)
+            better = dev < best
+            best[better] = dev[better]
+            index[better] = idx
+            shift[better] = t[better]
+    return index, shift
+
+
+def box_edges(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
+    """The nine visible edges ``[n, 9, 4]`` of a box read as a square plus its translated L.
+
+    ``squares`` holds four ordered corners per row (``[n, 8]``), ``ls`` the L's
+    ``(e1, v, e2)`` (``[n, 6]``).  The L is matched to the three adjacent square corners
+    ``(p[k-s], p[k], p[k+s])`` whose shifts to ``(e1, v, e2)`` agree best (the matching of
+    ``isTranslated``); the edges are the square's four sides, the L's two arms and the
+    three edges from those corners to the L's points: the nine edges of a box seen with
+    three faces, whose seven corners these are.
+    """
+    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
+    lp = np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)
+    index, _ = _match_l(sq, lp)
+    corners = np.take_along_axis(sq, index[:, :3, None], axis=1)
+    sides = np.concatenate([sq, np.roll(sq, -1, axis=1)], axis=2)            # [n, 4, 4]
+    arms = np.concatenate([lp[:, [0, 1]], lp[:, [1, 2]]], axis=2)           # [n, 2, 4]
+    depth = np.concatenate([corners, lp], axis=2)                           # [n, 3, 4]
+    return np.concatenate([sides, arms, depth], axis=1)
+
+
+def hidden_corner_depth(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
+    """How far the box's eighth corner lies inside the hull of its seven visible ones.
+
+    The eighth corner of a box read as a square plus its translated L is the fourth
+    square corner ``p[k+2]`` moved by the L's shift.  Seen with three faces, it is hidden
+    behind them, inside the convex hull of the seven corners (positive distance); a
+    square and an L that do not make one box put it outside (negative).
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 10, 10, 10, 10, 20, 0, 20]] * 2)  # front face
+    >>> back = np.array([[4.0, 6, 14, 6, 14, 16],              # seen from above right
+    ...                  [4.0, 6, 4, 16, 14, 16]])             # the back face turned wrong
+    >>> hidden_corner_depth(sq, back).round(1).tolist()
+    [4.0, -5.7]
+    """
+    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
+    lp = np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)
+    index, shift = _match_l(sq, lp)
+    hidden = sq[np.arange(len(sq)), index[:, 3]] + shift
+    out = np.zeros(len(sq))
+    for i in range(len(sq)):
+        hull = cv2.convexHull(np.vstack([sq[i], lp[i]]).astype(np.float32))
+        out[i] = cv2.pointPolygonTest(hull, (float(hidden[i, 0]), float(hidden[i, 1])), True)
+    return out
+
+
+def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> np.ndarray:
+    """Mean :func:`edge_support` (within ``support_px`` and ``support_deg``) of the nine
+    visible edges of a cube reading (``args``: square-of-corners rows ``[n, 8]`` and L
+    rows ``[n, 6]``, see :func:`box_edges`); 0 when the reading is no box: its hidden
+    corner lies more than ``meet_px`` outside the hull of the visible ones
+    (:func:`hidden_corner_depth`), or its face is no parallelogram in perspective
+    (opposite sides shorter/longer below ``box_face_ratio_min``, :func:`face_side_ratio`,
+    or an interior angle off 90 degrees by more than ``box_face_angle_deg``,
+    :func:`face_angle_deviation`),
+    or the L best matched to the square's corners is shifted by less than
+    ``translate_min_rel`` times the mean side (the L is the face's own corners, a flat
+    reading).
+
+    A real cube shows most of its nine outline and face edges as segments; a reading
+    that combines a square and an L of two different objects, or of one object and the
+    table, has its depth edges (square corner to L point) where no segment is.
+    """
+    edges = box_edges(args[0], args[1])
+    n = len(edges)
+    if not n:
+        return np.zeros(0)
+    support = edge_support(edges.reshape(-1, 4), lines, tol.support_px,
+                           tol.support_deg).reshape(n, 9)
+    sq = np.asarray(args[0], dtype=np.float64).reshape(-1, 4, 2)
+    side = np.linalg.norm(np.roll(sq, -1, axis=1) - sq, axis=2).mean(axis=1)
+    _, shift = _match_l(sq, np.asarray(args[1], dtype=np.float64).reshape(-1, 3, 2))
+    consistent = ((hidden_corner_depth(args[0], args[1]) >= -tol.meet_px)
+                  & (face_side_ratio(args[0]) >= tol.box_face_ratio_min)
+                  & (face_angle_deviation(args[0]) <= tol.box_face_angle_deg)
+                  & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side))
+    return support.mean(axis=1) * consistent
+
+
+def face_angle_deviation(squares: np.ndarray) -> np.ndarray:
+    """Largest deviation from 90 degrees of a quadrilateral's four interior angles.
+
+    ``cpairLintersects`` checks the corners of its two L's, i.e. two opposite corners of
+    the face; the other two can be as sharp as a dart's.
+
+    Examples
+    --------
+    >>> face_angle_deviation(np.array([[0.0, 0, 10, 0, 10, 10, 0, 10],
+    ...                                [0.0, 0, 10, 0, 20, 10, 10, 10]])).round(1).tolist()
+    [0.0, 45.0]
+    """
+    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
+    prev = np.roll(sq, 1, axis=1) - sq
+    nxt = np.roll(sq, -1, axis=1) - sq
+    cos = (prev * nxt).sum(axis=2) / np.maximum(
+        np.linalg.norm(prev, axis=2) * np.linalg.norm(nxt, axis=2), 1e-12)
+    angles = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return np.abs(angles - 90.0).max(axis=1)
+
+
+def face_side_ratio(squares: np.ndarray) -> np.ndarray:
+    """Smaller of the two ratios shorter/longer of a quadrilateral's opposite sides.
+
+    A cube face in perspective stays close to a parallelogram (ratios near 1); four
+    corners of an arrow or a kite, which ``cpairLintersects`` also accepts, do not.
+
+    Examples
+    --------
+    >>> face_side_ratio(np.array([[0.0, 0, 10, 0, 10, 10, 0, 10],
+    ...                           [0.0, 0, 40, 0, 30, 10, 10, 10]])).round(2).tolist()
+    [1.0, 0.5]
+    """
+    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
+    sides = np.linalg.norm(np.roll(sq, -1, axis=1) - sq, axis=2)
+    ratio = np.minimum(sides[:, :2], sides[:, 2:]) / np.maximum(
+        np.maximum(sides[:, :2], sides[:, 2:]), 1e-12)
+    return ratio.min(axis=1)
+
+
+#: manifest name -> quality score
+QUALITIES: dict[str, Quality] = {
+    "edgeSupport": Quality("edgeSupport", ("corner", "corner"), "line", corner_pair_quality),
+    "boxEdgeSupport": Quality("boxEdgeSupport", ("squarecorners", "lstruct"), "line",
+                              box_quality),
+}
+
+
+def get_quality(name: str) -> Quality:
+    """The quality score called ``name``.
+
+    Raises
+    ------
+    ConfigError
+        No score of that name (with a did-you-mean).
+    """
+    if name not in QUALITIES:
+        raise ConfigError(f"unknown part quality '{name}'{did_you_mean(name, QUALITIES)}")
+    return QUALITIES[name]
