@@ -144,7 +144,8 @@ def learnwts_command(ctx):
     Also: --exact (exact expectations instead of MC-SAT), --vp-mcsat (voted perceptron
     on MC-SAT counts, as Alchemy's -dVP, instead of MAP counts), --samplesat (-dCG /
     -dNewton with Alchemy's per-iteration SampleSAT-style MC-SAT instead of persistent
-    chains), --quiet (no progress).
+    chains), --last-iterate (-dCG / -dNewton return their last iterate, as Alchemy,
+    not the mean of the second half), --quiet (no progress).
     """
     # learning makes many tiny matrix products: threaded BLAS only contends (before numpy loads)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

@@ -136,6 +136,7 @@ LEARNWTS_FLAGS: dict[str, str] = {
     "gNoEqualPredWt": "tog", "seed": "int", "maxSteps": "int", "mwsMaxSteps": "int",
     "dMaxSec": "float", "dMaxMin": "float", "dMaxHour": "float",
     "-quiet": "flag", "-exact": "flag", "-vp-mcsat": "flag", "-samplesat": "flag",
+    "-last-iterate": "flag",
 }
 
 
@@ -178,6 +179,8 @@ def options_from_flags(flags: dict) -> LearnOptions:
         values["vp_inference"] = "mcsat"
     if flags.get("-samplesat"):
         values["sampler"] = "samplesat"
+    if flags.get("-last-iterate"):
+        values["average_iterates"] = False
     seconds = (flags.get("dMaxSec", 0.0) + 60.0 * flags.get("dMaxMin", 0.0)
                + 3600.0 * flags.get("dMaxHour", 0.0))
     if seconds > 0:

@@ -245,6 +245,9 @@ class MCSatEngine:
     persistent : bool
         Continue the chains between calls (default); otherwise restart them at
         the training labels every call (then ``burn_in`` matters).
+    pair_moves : float
+        Pair proposals per variable inside each MC-SAT step (two variables
+        of one clause flipped together, see :func:`hmlv.learn.kernels.mcsat_counts`).
     accumulate : bool
         A call at exactly the weights of one of the two previous calls adds its
         samples to that call's instead of replacing them: Alchemy keeps the
@@ -255,12 +258,13 @@ class MCSatEngine:
     def __init__(self, lnet: LearningNetwork, n_samples: int, rng: np.random.Generator,
                  burn_in: int = 0, sweeps: int = 1, walk_steps: int = 0,
                  n_chains: int = 32, persistent: bool = True,
-                 accumulate: bool = False) -> None:
+                 accumulate: bool = False, pair_moves: float = 0.0) -> None:
         self.lnet = lnet
         self.n_samples = int(n_samples)
         self.rng = rng
         self.burn_in = int(burn_in)
         self.sweeps = int(sweeps)
+        self.pair_moves = int(round(float(pair_moves) * lnet.network.n_vars))
         self.walk_steps = int(walk_steps)
         self.n_chains = max(1, min(int(n_chains), self.n_samples))
         self.persistent = bool(persistent)
@@ -292,7 +296,7 @@ class MCSatEngine:
         parts = [kernels.mcsat_counts(
             self.rng, state, net.lit_ptr, lits, occ_ptr, occ64, weights, net.hard, lnet.param,
             lnet.coef, lnet.n_weights, int(k), self.burn_in, self.sweeps, self.walk_steps,
-            self._block_of, net.block_ptr, net.block_vars.astype(np.int64))
+            self._block_of, net.block_ptr, net.block_vars.astype(np.int64), self.pair_moves)
             for state, k in zip(self.states, share, strict=True) if k > 0]
         samples = np.concatenate(parts, axis=0)
         if self.accumulate:

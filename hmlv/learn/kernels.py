@@ -6,8 +6,9 @@
   always), then moves through the states that respect the kept clauses with
   single-variable flips accepted only when every kept clause still holds (a
   symmetric proposal restricted to the slice, so the uniform distribution on
-  the slice is left invariant).  Returns the per-parameter counts of every
-  sample, for the gradient and the Hessian-vector products.
+  the slice is left invariant), and optionally with pair moves (two variables
+  of one clause flipped together, also symmetric).  Returns the per-parameter
+  counts of every sample, for the gradient and the Hessian-vector products.
 * :func:`maxwalksat`: MaxWalkSAT (Kautz et al. 1997) for the MAP state voted
   perceptron follows.
 
@@ -81,6 +82,12 @@ def _apply(v, state, ntrue, occ_ptr, occ):
 
 
 @numba.njit(cache=True)
+def _below(rng, n):
+    """A uniform integer in [0, n) (cheaper than ``rng.integers`` inside numba)."""
+    return min(int(rng.random() * n), n - 1)
+
+
+@numba.njit(cache=True)
 def _breaks(v, ntrue, occ_ptr, occ, selected):
     """Whether a kept clause containing ``v`` is violated now."""
     for lit in range(2 * v, 2 * v + 2):
@@ -94,7 +101,7 @@ def _breaks(v, ntrue, occ_ptr, occ, selected):
 @numba.njit(cache=True)
 def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, coef,
                  n_weights, n_samples, n_burn, sweeps, walk_steps, block_of, block_ptr,
-                 block_vars):
+                 block_vars, pair_moves=0):
     """Run MC-SAT from ``state`` (updated in place); return float64[n_samples, n_weights].
 
     A proposal picks a variable; outside a ``!`` block it flips it, inside one
@@ -102,6 +109,14 @@ def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, c
     accepted when every kept clause still holds.  With ``walk_steps > 0`` (and
     no blocks) every step first jumps to a WalkSAT solution of the kept clauses
     from a random start, as SampleSAT does.  ``state`` must respect the blocks.
+
+    ``pair_moves`` pair proposals follow the single flips: pick a
+    clause of two or more literals uniformly (a choice that does not depend on
+    the state), two of its literals uniformly, and flip both variables; accept
+    when every kept clause still holds.  The proposal is symmetric, so the
+    uniform distribution on the slice stays invariant, and it crosses what
+    single flips cannot: two kept clauses ``a v b`` and ``!a v !b`` allow only
+    ``(1,0)`` and ``(0,1)``, which differ in two variables.
     """
     n_clauses = lit_ptr.shape[0] - 1
     n_vars = state.shape[0]
@@ -112,6 +127,9 @@ def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, c
     for c in range(n_clauses):
         keep_prob[c] = 1.0 - np.exp(-abs(weight[c]))
     out = np.zeros((n_samples, n_weights))
+    multi = np.flatnonzero(lit_ptr[1:] - lit_ptr[:-1] >= 2)
+    if block_vars.shape[0] > 0:
+        pair_moves = 0
     for step in range(n_burn + n_samples):
         for c in range(n_clauses):
             selected[c] = 0
@@ -149,6 +167,25 @@ def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, c
                     or _breaks(v, ntrue, occ_ptr, occ, selected)):
                 _apply(v, state, ntrue, occ_ptr, occ)
                 _apply(t, state, ntrue, occ_ptr, occ)
+        if multi.shape[0] > 0:
+            for _ in range(pair_moves):
+                c = multi[_below(rng, multi.shape[0])]
+                start = lit_ptr[c]
+                length = lit_ptr[c + 1] - start
+                i = _below(rng, length)
+                j = _below(rng, length - 1)
+                if j >= i:
+                    j += 1
+                u = lits[start + i] >> 1
+                v = lits[start + j] >> 1
+                if u == v:
+                    continue
+                _apply(u, state, ntrue, occ_ptr, occ)
+                _apply(v, state, ntrue, occ_ptr, occ)
+                if (_breaks(u, ntrue, occ_ptr, occ, selected)
+                        or _breaks(v, ntrue, occ_ptr, occ, selected)):
+                    _apply(v, state, ntrue, occ_ptr, occ)
+                    _apply(u, state, ntrue, occ_ptr, occ)
         if step >= n_burn:
             s = step - n_burn
             for c in range(n_clauses):

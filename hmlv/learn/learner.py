@@ -138,7 +138,8 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
                              cg_lambda=options.cg_lambda, max_lambda=options.cg_max_lambda,
                              min_ll_change=options.cg_min_ll_change,
                              precondition=options.cg_precondition, callback=callback,
-                             max_seconds=options.max_seconds)
+                             max_seconds=options.max_seconds,
+                             average=options.averages_iterates)
     timings["learn"] = time.perf_counter() - t1
     clause_weights = tuple(m.clause_weights(out.weights) for m in maps)
     return LearnResult(options.method, out.weights, out.success, out.n_iter, out.message,
@@ -158,4 +159,4 @@ def _engine(lnet: LearningNetwork, options: LearnOptions, rng: np.random.Generat
     if options.sampler == "samplesat":
         return MCSatEngine(lnet, n_samples, rng, n_chains=1, walk_steps=SAMPLESAT_WALK_STEPS,
                            sweeps=SAMPLESAT_SWEEPS, accumulate=True)
-    return MCSatEngine(lnet, n_samples, rng)
+    return MCSatEngine(lnet, n_samples, rng, pair_moves=options.pair_moves)

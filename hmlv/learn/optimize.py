@@ -12,6 +12,14 @@
   the predicted improvement ``-g.dw`` falls below ``min_ll_change``.  As in
   Alchemy, ``H`` in these products is the covariance of the counts (the prior's
   curvature enters only the diagonal preconditioner).
+
+With sampled counts the iterates of CG and Newton end up wandering around the
+optimum by the noise of the gradient (and Alchemy's stop test fires on a
+noisy estimate); ``average=True`` returns the mean of the second half of the
+iterates instead of the last one (Polyak-Ruppert averaging), which cancels
+most of that noise at no extra sampling cost.  Alchemy returns the last
+iterate (``discriminativelearner.h``, end of ``learnWeights``: the average
+only under MaxWalkSAT).
 """
 
 from __future__ import annotations
@@ -128,13 +136,21 @@ def voted_perceptron(map_counts: Callable[[np.ndarray], np.ndarray], train: np.n
 
 def diagonal_newton(stats_fn: Callable[[np.ndarray], CountStats], train: np.ndarray,
                     prior: GaussianPrior, **kwargs) -> OptimOutcome:
-    """Diagonal Newton: direction ``-g / diag(H)``, trust-region step length."""
+    """Diagonal Newton: direction ``-g / diag(H)``, trust-region step length.
+
+    Keyword arguments: ``n_iter``, ``cg_lambda``, ``max_lambda``, ``min_ll_change``,
+    ``precondition``, ``max_backtracks``, ``callback``, ``max_seconds``, ``trace``
+    and ``average`` (return the mean of the second half of the iterates).
+    """
     return _second_order("dn", stats_fn, train, prior, **kwargs)
 
 
 def scaled_conjugate_gradient(stats_fn: Callable[[np.ndarray], CountStats], train: np.ndarray,
                               prior: GaussianPrior, **kwargs) -> OptimOutcome:
-    """Scaled conjugate gradient (Polak-Ribiere, optionally preconditioned)."""
+    """Scaled conjugate gradient (Polak-Ribiere, optionally preconditioned).
+
+    Keyword arguments as :func:`diagonal_newton`.
+    """
     return _second_order("cg", stats_fn, train, prior, **kwargs)
 
 
@@ -142,8 +158,10 @@ def _second_order(method: str, stats_fn, train: np.ndarray, prior: GaussianPrior
                   n_iter: int = 100, cg_lambda: float = 100.0, max_lambda: float = np.inf,
                   min_ll_change: float = 1e-5, precondition: bool = True,
                   max_backtracks: int = 1000, callback: Callback | None = None,
-                  max_seconds: float = 0.0, trace: list | None = None) -> OptimOutcome:
+                  max_seconds: float = 0.0, trace: list | None = None,
+                  average: bool = False) -> OptimOutcome:
     k = len(train)
+    iterates: list[np.ndarray] = []
     w = np.zeros(k)
     old_w = np.zeros(k)
     old_g = np.zeros(k)
@@ -189,6 +207,7 @@ def _second_order(method: str, stats_fn, train: np.ndarray, prior: GaussianPrior
             n_backtracks = 0
         value = -stats.log_likelihood + prior.loss(w)
         _emit(history, callback, IterationRecord(it, float(value), float(np.linalg.norm(g))))
+        iterates.append(w.copy())
         variance = stats.var + prior.precision()
         variance = np.where(variance > 0, variance, 1.0)
 
@@ -234,6 +253,12 @@ def _second_order(method: str, stats_fn, train: np.ndarray, prior: GaussianPrior
         old_w, old_d, old_g = w.copy(), d, g
         w = w + change
         delta_pred = hess(change)
+    if average and len(iterates) > 1:
+        if not np.array_equal(iterates[-1], w):
+            iterates.append(w)
+        tail = iterates[len(iterates) // 2:]
+        w = np.mean(tail, axis=0)
+        message += f"; returned the mean of the last {len(tail)} iterates"
     return OptimOutcome(w, success, it, message, tuple(history))
 
 

@@ -77,6 +77,18 @@ class LearnOptions:
         samples are nearly independent of the last iteration's, and the
         samples of the last accepted weights are kept and extended when the
         optimiser backtracks to them).
+    pair_moves : float
+        For ``sampler="persistent"``: pair proposals per variable inside each
+        MC-SAT step (two variables of one clause flipped together, accepted
+        when the kept clauses still hold), besides the single flips.  They
+        let the chains cross what single flips cannot (``a v b`` and
+        ``!a v !b`` both kept); 0 for single flips only.
+    average_iterates : bool or None
+        Return the mean of the second half of the CG / Newton iterates instead
+        of the last one (cancels the sampling noise the iterates wander
+        with).  ``None`` (default): on for ``sampler="persistent"`` under
+        MC-SAT, off for ``sampler="samplesat"`` (Alchemy returns the last
+        iterate) and for exact inference (no noise to cancel).
     """
 
     method: str = "cg"
@@ -103,6 +115,8 @@ class LearnOptions:
     inference: str = "mcsat"
     vp_inference: str = "map"
     sampler: str = "persistent"
+    pair_moves: float = 0.25
+    average_iterates: bool | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -124,11 +138,20 @@ class LearnOptions:
             raise ConfigError(f"unknown sampler '{self.sampler}'"
                               f"{did_you_mean(self.sampler, SAMPLERS)}; expected one of "
                               f"{', '.join(SAMPLERS)}")
+        if not self.pair_moves >= 0:
+            raise ConfigError("pair_moves must be >= 0")
         object.__setattr__(self, "non_evidence", tuple(self.non_evidence))
 
     @property
     def discriminative(self) -> bool:
         return self.method != "pll"
+
+    @property
+    def averages_iterates(self) -> bool:
+        """Whether CG / Newton return the mean of their late iterates (``average_iterates``)."""
+        if self.average_iterates is not None:
+            return bool(self.average_iterates)
+        return self.inference == "mcsat" and self.sampler == "persistent"
 
     @property
     def effective_prior_std(self) -> float:
