@@ -4,10 +4,11 @@ As in thesis §4.3.1, the *initial* image processing is bypassed: each synthetic
 image (no noise, no rotation) is drawn by the generator, which also returns its
 ideal primitives; those become the layer-0 evidence (segments as ``isLine``, arcs
 as ``isSector``), and a fraction of them is removed at random (the same removal for
-every configuration).  The hierarchy runs on what is left.  Active vision then works
-as in :func:`hmlv.detect`: the decision module picks regions of interest around
-unexplained parts, layer 0 is *re-extracted from the image* there with the relaxed
-parameters, merged, and the layers run again.
+every configuration).  The hierarchy runs on what is left: :func:`hmlv.detect` with
+``layer0=`` the reduced evidence, so active vision works exactly as on an image: regions
+of interest around every partial hypothesis (:func:`hmlv.hierarchy.active.plan_rois`),
+layer 0 *re-extracted from the image* there with the relaxed parameters, merged, and
+the layers run again.
 """
 
 from __future__ import annotations
@@ -44,6 +45,11 @@ SIZES = {
     "default": IncompletenessSize((0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7), 20),
     "quick": IncompletenessSize((0.0, 0.5), 3, ("bp",)),
 }
+
+#: active vision first looks at a region again as the first pass would have (the evidence
+#: there was removed, not missed by the operators), then harder (the relaxed column);
+#: lone primitives seed regions too (RoiOptions.primitives), as most objects leave no part
+LOOKS = ("initial", "relaxed")
 
 HEADER = ["method", "active_vision", "removed", "images", "objects", "primitives_kept", "tp",
           "fp", "fn", "precision", "recall", "seconds_per_image", "failures"]
@@ -103,42 +109,9 @@ def detect_with_evidence(pixels: np.ndarray, layer0, model, options):
     -------
     hmlv.hierarchy.api.ImageResult
     """
-    from hmlv.hierarchy.active import look_harder, reachable_labels, unexplained_parts
-    from hmlv.hierarchy.api import ImageResult
-    from hmlv.hierarchy.decision import final_map, plan_active_vision
-    from hmlv.hierarchy.runner import RunOptions, run_hierarchy
-    from hmlv.vision.presets import load_preset
+    from hmlv.hierarchy.api import detect
 
-    manifest = model.manifest
-    preset_name = options.preset or manifest.preset
-    preset = load_preset(preset_name, relaxed=False)
-    start = time.perf_counter()
-
-    def one_pass(evidence):
-        return run_hierarchy(model, evidence, preset.tolerances,
-                             RunOptions(method=options.method, seed=options.seed))
-
-    passes = [one_pass(layer0)]
-    detections = final_map(passes[-1].candidates, manifest.region_iou)
-    reach = reachable_labels(manifest)
-    rounds = []
-    for _ in range(options.av_rounds if options.active_vision else 0):
-        loose = unexplained_parts(passes[-1].parts, detections)
-        rois = plan_active_vision(loose, detections, options.priors, layer0.size,
-                                  manifest.roi_margin, manifest.roi_min,
-                                  lambda p: reach.get(p.kind, set()))
-        if not rois:
-            break
-        merged = look_harder(pixels, layer0, preset_name, rois, preset.tolerances)
-        rounds.append(rois)
-        if len(merged.constants) == len(layer0.constants):
-            break
-        layer0 = merged
-        passes.append(one_pass(layer0))
-        detections = final_map(passes[-1].candidates, manifest.region_iou)
-    timings = {"total": time.perf_counter() - start}
-    return ImageResult(layer0.image, tuple(layer0.size), detections, passes, rounds, layer0,
-                       timings)
+    return detect(pixels, model, options, layer0=layer0)
 
 
 def _make_set(folder: Path, n_images: int, seed: int):
@@ -167,6 +140,7 @@ def _make_set(folder: Path, n_images: int, seed: int):
 def run_incompleteness(options: ExperimentOptions,
                        size: IncompletenessSize | None = None) -> ExperimentResult:
     """Run the incompleteness experiment into ``options.out``."""
+    from hmlv.hierarchy.active import RoiOptions
     from hmlv.hierarchy.api import DetectOptions
     from hmlv.hierarchy.layermodel import load_model
 
@@ -187,7 +161,8 @@ def run_incompleteness(options: ExperimentOptions,
         kept_log[f"{fraction:g}"] = {n: list(l0.constants) for n, (_, l0) in reduced.items()}
         for method in size.methods:
             for av in (False, True):
-                opts = DetectOptions(active_vision=av, method=method, seed=options.seed)
+                opts = DetectOptions(active_vision=av, method=method, seed=options.seed,
+                                     looks=LOOKS, rois=RoiOptions(primitives=True))
 
                 def one(path, entry, opts=opts, reduced=reduced):
                     pixels, l0 = reduced[entry.image]
@@ -213,7 +188,10 @@ def run_incompleteness(options: ExperimentOptions,
     md = [f"## {TITLE}", "",
           f"{size.n_images} synthetic images (two objects each, no noise, no rotation), seed "
           f"{options.seed}; layer-0 evidence from the generator's primitives, a fraction "
-          "removed at random; active vision re-extracts regions of interest from the image.  "
+          "removed at random (`hmlv.detect(..., layer0=...)`).  Active vision (one round) "
+          "re-extracts from the image the regions around every partial hypothesis (each "
+          "unexplained part and lone primitive, grown to the size of the object it could "
+          "belong to), first at the initial thresholds, then with the relaxed column.  "
           "Figure 4.1 prints no numbers; its claims are listed under the table.", "",
           markdown_table(["method", "AV", "removed", "objects", "primitives kept",
                           "precision", "recall"], table),

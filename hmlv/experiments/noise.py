@@ -55,6 +55,12 @@ SIZES = {
     "quick": NoiseSize((0.0, 0.02), 2),
 }
 
+#: active vision of this experiment: regions around every unexplained part and lone
+#: primitive, median-filtered when noisy, looked at again at the first pass's thresholds,
+#: then for curves with the lines found so far erased, then more sensitively, then with
+#: the relaxed column (hmlv.hierarchy.active.look_harder)
+LOOKS = ("initial", "curves", "sensitive", "relaxed")
+
 HEADER = ["method", "active_vision", "noise", "images", "objects", "tp", "fp", "fn",
           "precision", "recall", "seconds_per_image", "failures"]
 
@@ -65,6 +71,7 @@ def _noise_name(level: float) -> str:
 
 def run_noise(options: ExperimentOptions, size: NoiseSize | None = None) -> ExperimentResult:
     """Run the noise experiment into ``options.out``."""
+    from hmlv.hierarchy.active import RoiOptions
     from hmlv.hierarchy.api import DetectOptions
     from hmlv.hierarchy.layermodel import load_model
 
@@ -83,7 +90,8 @@ def run_noise(options: ExperimentOptions, size: NoiseSize | None = None) -> Expe
             if lv != level:
                 continue
             run = detect_set(folder, truth, model,
-                             DetectOptions(active_vision=av, method=method, seed=options.seed),
+                             DetectOptions(active_vision=av, method=method, seed=options.seed,
+                                           looks=LOOKS, rois=RoiOptions(primitives=True)),
                              progress, time_limit=options.image_time_limit)
             ev = run.evaluate(truth)
             c = ev.overall
@@ -104,7 +112,12 @@ def run_noise(options: ExperimentOptions, size: NoiseSize | None = None) -> Expe
                    r[10]] for r in rows]
     md = [f"## {TITLE}", "",
           f"{size.n_images} synthetic images (two objects each) per noise level, seed "
-          f"{options.seed}; IoU >= 0.5.  The thesis's Figure 4.2 prints no numbers; its "
+          f"{options.seed}; IoU >= 0.5.  Active vision looks at regions around every "
+          "unexplained part and lone primitive, median-filtered where the region holds "
+          "impulse noise, first at the initial thresholds, then for ellipses with the lines "
+          "found so far erased (a half-ellipse is otherwise fitted together with the ends "
+          "of the lines touching it), then at more sensitive thresholds, then with the "
+          "relaxed column.  The thesis's Figure 4.2 prints no numbers; its "
           "claims are listed under the table.", "",
           markdown_table(["method", "AV", "noise", "objects", "precision", "recall",
                           "s/image"], table_rows),
@@ -129,6 +142,13 @@ def _checks(rows) -> list[str]:
                    + ", ".join(f"{g:+.2f}" for g in gain) + " and precision by "
                    + (", ".join(f"{d:+.2f}" for d in drop) or "–")
                    + " (one value per noise level).")
+    noisy = {(r[1], r[2]): r for r in rows if r[0] == "bp" and r[2] > 0}
+    levels = sorted({lv for _, lv in noisy if (False, lv) in noisy and (True, lv) in noisy})
+    if levels:
+        gained = sum(noisy[(True, lv)][5] - noisy[(False, lv)][5] for lv in levels)
+        out.append(f"- Issue 7 shape, active vision raises recall on noisy images (BP, true "
+                   f"positives summed over the noisy levels): {gained:+d} objects, "
+                   + ("met" if gained > 0 else "**not met**") + ".")
     target = [r for r in rows if r[0] == "bp" and r[1] and r[2] == 0.01]
     if target:
         p, r = target[0][8], target[0][9]

@@ -73,7 +73,8 @@ def run_experiment(name: str, options: ExperimentOptions) -> ExperimentResult:
     return EXPERIMENTS[name].runner()(options)
 
 
-_WORSE_MARKS = ("**hmlv worse**", "**not met**", "**below**", "**does not fall")
+_WORSE_MARKS = ("**hmlv worse**", "**not met**", "**below**", "**does not fall",
+                "**not lower**")
 
 
 def results_markdown(results: list[ExperimentResult], failures: dict[str, str],
@@ -97,10 +98,10 @@ def results_markdown(results: list[ExperimentResult], failures: dict[str, str],
     lines += ["", "Why, where it is known: the data sets are hmlv's own seeded stand-ins "
               "(OpenCV line drawings; POV-Ray renders in place of the iCub simulator and the "
               "Kinect images), far smaller than the thesis's at the default size (so a few "
-              "objects move a number by several points); the thesis's texture-only baseline "
-              "and texture layers for its synthetic and iCub models are not among hmlv's "
-              "models; the learned weights come from hmlv's own reading of §4.1.3's "
-              "training recipe.  The sections below give the numbers.", ""]
+              "objects move a number by several points); texture layers for the thesis's "
+              "synthetic and iCub models are not among hmlv's models, and its texture-only "
+              "baseline runs on the rendered sets only; the learned weights come from hmlv's "
+              "own reading of §4.1.3's training recipe.  The sections below give the numbers.", ""]
     for result in results:
         section = result.markdown.replace(f"]({result.name}.png)",
                                           f"]({image_dir}/{result.name}.png)")

@@ -3,10 +3,15 @@ single-level baseline, on the synthetic, iCub-style and Rubik-style (real) sets.
 
 hmlv runs the rows whose model exists in ``mln_files``: ``synthetic`` (shape only) on
 synthetic images with 1 % salt-and-pepper noise, ``icub`` (shape only) on the iCub
-renders, and ``real`` (corner L-structures and texture) on the Rubik-style Kinect
-renders.  The other rows of the table need models hmlv does not ship (a texture
-layer for the synthetic and iCub hierarchies, and the single-level texture-only
-baseline); they are listed as not reproduced rather than estimated.
+renders, ``real`` (corner L-structures and texture) on the Rubik-style Kinect
+renders, and the texture-only single-level baseline (``texture``,
+:mod:`hmlv.experiments.baseline`) on the iCub and Kinect renders.  As in the thesis,
+the iCub rows count cubes only ("the class considered is cube alone").  The other
+rows need models hmlv does not ship (texture layers for the synthetic and iCub
+hierarchies); the synthetic baseline is not run either: hmlv's synthetic images are
+line drawings with blank interiors, and the thesis does not say which synthetic
+class its cube detector looked for.  Those rows are listed as not reproduced rather
+than estimated.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ from .common import (
 )
 from .plots import bar_plot, new_figure
 from .render_sets import rendered_set
-from .report import markdown_table, versus
+from .report import fmt, markdown_table, versus
 from .thesis import TABLE_4_8
 
 __all__ = ["TextureSize", "SIZES", "run_texture", "ROW_MODELS"]
@@ -38,8 +43,16 @@ TITLE = "Texture and shape against the texture-only baseline (thesis Table 4.8)"
 ROW_MODELS = {
     ("synthetic", "hierarchy, shape only"): "synthetic",
     ("icub", "hierarchy, shape only"): "icub",
+    ("icub", "baseline, texture only"): "texture",
     ("real", "hierarchy, texture + shape"): "real",
+    ("real", "baseline, texture only"): "texture",
 }
+
+#: dataset -> vision preset of the texture-only baseline
+BASELINE_PRESETS = {"icub": "icub", "real": "real"}
+
+#: dataset -> the only class counted (the thesis's iCub texture rows count cubes)
+COUNTED = {"icub": "cube"}
 
 
 @dataclass(frozen=True)
@@ -87,13 +100,21 @@ def run_texture(options: ExperimentOptions, size: TextureSize | None = None) -> 
                              rendered_set(data / "kinect", "kinect", size.kinect_scenes,
                                           options.seed, _KINECT_VIEWS))
     progress = Progress(sum(len(sets[d][1].images) for d, _ in available), options.progress)
+    from .baseline import detect_texture_baseline
+    from .metrics import Counts
+
     rows = []
     for (dataset, system), model_name in available.items():
         folder, truth = sets[dataset]
-        run = detect_set(folder, truth, load_model(model_name),
-                         DetectOptions(seed=options.seed), progress,
-                         time_limit=options.image_time_limit)
-        c = run.evaluate(truth).overall
+        model = load_model(model_name)
+        one = None
+        if system.startswith("baseline"):
+            def one(path, entry, model=model, preset=BASELINE_PRESETS[dataset]):
+                return detect_texture_baseline(path, preset, model, seed=options.seed)
+        run = detect_set(folder, truth, model, DetectOptions(seed=options.seed), progress,
+                         detect_one=one, time_limit=options.image_time_limit)
+        ev = run.evaluate(truth)
+        c = ev.by_class.get(COUNTED[dataset], Counts()) if dataset in COUNTED else ev.overall
         tp_, tr_ = TABLE_4_8[(dataset, system)]
         rows.append([dataset, system, model_name, len(truth.images), c.n_truth, c.tp, c.fp,
                      c.fn, c.precision, c.recall, tp_, tr_, len(run.failures)])
@@ -118,15 +139,40 @@ def run_texture(options: ExperimentOptions, size: TextureSize | None = None) -> 
           f"BP with active vision, seed {options.seed}: {size.synthetic} synthetic images "
           f"(1 % salt-and-pepper), {size.icub_scenes} iCub scenes x 3 views, "
           f"{size.kinect_scenes} Kinect scenes x 3 views (the stand-in for the thesis's real "
-          "images).", "",
+          "images).  The baseline is the thesis's single-level MLN on texture alone "
+          "(`mln_files/texture`: texture regions extracted in the initial stage, no active "
+          "vision); the iCub rows count cubes only, as the thesis's do.", "",
           markdown_table(["dataset", "system", "hmlv model", "objects", "thesis precision",
                           "hmlv precision", "thesis recall", "hmlv recall"], table),
-          "Not reproduced: the texture-only single-level baseline and texture layers for the "
-          "synthetic and iCub hierarchies are not among hmlv's models (`mln_files/`), so the "
-          "thesis's claim that the baseline is less precise than the hierarchy is not "
-          "checked here.", "", "hmlv against the thesis:", ""]
+          "Not reproduced: texture layers for the synthetic and iCub hierarchies are not "
+          "among hmlv's models (`mln_files/`); the synthetic baseline is not run (hmlv's "
+          "line drawings have blank interiors, and the thesis does not say which synthetic "
+          "class its cube detector looked for).", "", "hmlv against the thesis:", ""]
     for r in rows:
         md += [versus(f"{r[0]}, {r[1]}, precision", r[10], r[8]),
                versus(f"{r[0]}, {r[1]}, recall", r[11], r[9])]
+    md += _baseline_checks(rows)
     md += ["", f"![{TITLE}]({NAME}.png)", ""]
     return finish(NAME, TITLE, options, HEADER, rows, "\n".join(md), figure, started)
+
+
+def _baseline_checks(rows) -> list[str]:
+    """Bullets comparing the baseline with the hierarchy on each dataset (thesis: the
+    baseline is less precise)."""
+    out = []
+    by = {(r[0], r[1].split(",")[0]): r for r in rows}
+    for dataset in ("icub", "real"):
+        hier, base = by.get((dataset, "hierarchy")), by.get((dataset, "baseline"))
+        if hier is None or base is None:
+            continue
+        worse = base[8] < hier[8]
+        out.append(f"- {dataset}: baseline precision {fmt(base[8])} against the hierarchy's "
+                   f"{fmt(hier[8])}: " + ("lower, as in the thesis" if worse
+                                          else "**not lower** (thesis: lower)") + ".")
+    if out:
+        out.append("- Why the sets differ: on the iCub renders the spheres are smooth, "
+                   "face-like texture regions, which texture alone takes for cubes; in a Kinect "
+                   "render the texture operator delimits one region, the cube (the wood-grain "
+                   "table closes no contour), so texture alone finds the cube and nothing "
+                   "else (the thesis's real photographs were more cluttered).")
+    return out

@@ -13,19 +13,155 @@ a new junction (:func:`extend_lines`); old constants never change.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
+from hmlv.errors import ConfigError
 from hmlv.vision.evidence import Layer0
 from hmlv.vision.geometry import Line
 
-__all__ = ["look_harder", "extend_lines", "unexplained_parts", "reachable_labels"]
+__all__ = ["look_harder", "extend_lines", "unexplained_parts", "reachable_labels",
+           "RoiOptions", "plan_rois", "LOOKS", "impulse_fraction", "denoise_region",
+           "erase_lines"]
 
 _LINE_NAME = re.compile(r"^L(\d+)$")
 
 
-def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances):
-    """Layer-0 evidence of ``image`` with every ROI re-extracted (relaxed) and merged.
+@dataclass(frozen=True)
+class RoiOptions:
+    """Bounds of :func:`plan_rois`.
+
+    Parameters
+    ----------
+    primitives : bool
+        Lone layer-0 primitives seed regions too (not only propagated parts).  Right
+        where evidence is known to be missing (the incompleteness experiment); on
+        real and rendered images every stray edge of the background would seed one,
+        so it is off by default.
+    primitive_grow : float
+        A lone primitive's box grows by this times its larger side on every side.
+    min_seed_px : float
+        Primitives and parts with a box side below this many pixels seed no region
+        (specks of noise).
+    max_rois : int
+        Largest number of regions after merging.
+    max_area : float
+        Largest fraction of the image the regions may cover together.
+    """
+
+    primitives: bool = False
+    primitive_grow: float = 1.0
+    min_seed_px: float = 12.0
+    max_rois: int = 6
+    max_area: float = 0.75
+
+    def __post_init__(self) -> None:
+        if self.primitive_grow < 0 or self.min_seed_px < 0:
+            raise ConfigError("primitive_grow and min_seed_px must be non-negative")
+        if self.max_rois < 1:
+            raise ConfigError(f"max_rois must be >= 1, not {self.max_rois}")
+        if not 0 < self.max_area <= 1:
+            raise ConfigError(f"max_area must be in (0, 1], not {self.max_area}")
+
+
+#: the looks :func:`look_harder` knows
+LOOKS = ("initial", "relaxed", "sensitive", "curves")
+
+
+def impulse_fraction(pixels: np.ndarray, threshold: float = 60.0) -> float:
+    """Fraction of pixels that differ from their 3x3 median by more than ``threshold``
+    grey levels: the visible salt-and-pepper impulses of a region (about half the
+    noise level on a drawing, whose white background hides the salt)."""
+    import cv2
+
+    grey = pixels if pixels.ndim == 2 else cv2.cvtColor(pixels, cv2.COLOR_RGB2GRAY)
+    if grey.size == 0:
+        return 0.0
+    median = cv2.medianBlur(np.ascontiguousarray(grey), 3)
+    return float(np.mean(np.abs(grey.astype(np.int16) - median) > threshold))
+
+
+def denoise_region(pixels: np.ndarray, roi, min_fraction: float = 0.002) -> np.ndarray:
+    """``pixels`` with ``roi`` median-filtered when it holds impulse noise.
+
+    The median's size follows the noise: 3x3 below 4 % visible impulses, 5x5 above
+    (a 3x3 median leaves pairs of touching impulses, which grow common as the noise
+    rises).  A region with fewer than ``min_fraction`` impulses is left alone.
+    Returns ``pixels`` itself when nothing was filtered, otherwise a copy.
+    """
+    import cv2
+
+    x, y, w, h = (int(v) for v in roi)
+    crop = pixels[y:y + h, x:x + w]
+    fraction = impulse_fraction(crop)
+    if fraction < min_fraction:
+        return pixels
+    out = pixels.copy()
+    out[y:y + h, x:x + w] = cv2.medianBlur(np.ascontiguousarray(crop),
+                                           3 if fraction < 0.04 else 5)
+    return out
+
+
+def erase_lines(pixels: np.ndarray, roi, lines, width_px: int = 7) -> np.ndarray:
+    """A copy of ``pixels`` with ``lines`` painted over in the region's background grey
+    (its median) ``width_px`` thick: the straight strokes already explained, so that
+    an ellipse fit sees only the curve (a cylinder's bottom half-ellipse is otherwise
+    fitted together with the ends of the side lines that touch it)."""
+    import cv2
+
+    out = pixels.copy()
+    x, y, w, h = (int(v) for v in roi)
+    background = np.median(out[y:y + h, x:x + w].reshape(-1, *out.shape[2:]), axis=0)
+    colour = tuple(int(v) for v in np.atleast_1d(background))
+    for line in lines:
+        a = tuple(int(round(v)) for v in line.p1)
+        b = tuple(int(round(v)) for v in line.p2)
+        cv2.line(out, a, b, colour if out.ndim == 3 else colour[0], int(width_px))
+    return out
+
+
+def _look(pixels, preset: str, look: str, roi, sensitivity: float,
+          known: Layer0 | None = None) -> Layer0:
+    """One look at a region: the initial or relaxed column; the initial column with
+    edge, line and ellipse thresholds scaled by ``sensitivity`` (more sensitive); or
+    (``curves``) the initial column's sectors on the region with the lines of
+    ``known`` erased (:func:`erase_lines`)."""
+    from hmlv.vision.api import extract
+    from hmlv.vision.presets import load_preset
+
+    if look not in LOOKS:
+        raise ConfigError(f"unknown look '{look}'; choose one of {', '.join(LOOKS)}")
+    if look == "curves":
+        lines = [g for g in (known.constants.values() if known is not None else ())
+                 if isinstance(g, Line)]
+        found = extract(erase_lines(pixels, roi, lines), preset=preset, relaxed=False,
+                        roi=roi)
+        sectors = {k: g for k, g in found.constants.items() if g.kind == "sector"}
+        return Layer0(found.image, found.size, sectors)
+    if look != "sensitive":
+        return extract(pixels, preset=preset, relaxed=look == "relaxed", roi=roi)
+    p = load_preset(preset).params
+    k = sensitivity
+    overrides = {"canny.low": p.canny.low * k, "canny.high": p.canny.high * k,
+                 "hough_lines.threshold": max(2, int(round(p.hough_lines.threshold * k))),
+                 "hough_lines.min_length": p.hough_lines.min_length * k,
+                 "ellipses.min_points": max(5, int(round(p.ellipses.min_points * k)))}
+    return extract(pixels, preset=preset, relaxed=False, roi=roi, overrides=overrides)
+
+
+def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances,
+                looks: tuple = ("relaxed",), border_px: float = 3.0,
+                denoise: bool = True, sensitivity: float = 0.6):
+    """Layer-0 evidence of ``image`` with every ROI re-extracted and merged.
+
+    Every look at every region is taken first (on the region median-filtered when it
+    holds salt-and-pepper noise, :func:`denoise_region`); then the primitives found
+    are merged into the evidence (duplicates of what is there are dropped, see the
+    module docstring), looks in the order given, and within a look the primitives
+    lying wholly inside their region before those that reach its border: a region's
+    border cuts a stroke that crosses it, and the cut piece would otherwise stand for
+    the whole stroke another region sees entirely.
 
     Parameters
     ----------
@@ -34,21 +170,59 @@ def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances):
     layer0 : Layer0
         The evidence so far.
     preset : str
-        Vision preset name (its relaxed column is used).
+        Vision preset name.
     rois : list of (x, y, w, h)
     tolerances : Tolerances
         Tolerances deciding which new primitives duplicate old ones.
+    looks : tuple of str
+        The looks taken at each ROI (:data:`LOOKS`): ``"relaxed"`` the preset's
+        active-vision column; ``"initial"`` its initial column (evidence the first look
+        would have found there but that is missing, as when evidence was removed);
+        ``"sensitive"`` the initial column with its Canny, Hough and ellipse
+        thresholds times ``sensitivity``; ``"curves"`` the initial column's sectors
+        with every line found so far erased (:func:`erase_lines`).  A later look adds
+        only what the earlier ones did not.  (``True`` and ``False`` are read as
+        relaxed and initial.)
+    border_px : float
+        A primitive within this many pixels of a region's side (one inside the image)
+        reaches the border.
+    denoise : bool
+        Median-filter noisy regions before looking.
+    sensitivity : float
+        Threshold factor of the sensitive look.
     """
-    from hmlv.vision.api import extract
     from hmlv.vision.evidence import merge_layer0
 
+    width, height = (int(v) for v in layer0.size)
+    rois = [tuple(int(v) for v in roi) for roi in rois if roi[2] >= 2 and roi[3] >= 2]
+    names = [("relaxed" if look else "initial") if isinstance(look, bool) else look
+             for look in looks]
+    views = [denoise_region(image, roi) if denoise else image for roi in rois]
     merged = layer0
-    for roi in rois:
-        if roi[2] < 2 or roi[3] < 2:
-            continue
-        found = extract(image, preset=preset, relaxed=True, roi=tuple(int(v) for v in roi))
-        merged = merge_layer0(extend_lines(merged, found, tolerances), found, tolerances)
+    for look in names:
+        whole: dict = {}
+        cut: dict = {}
+        for roi, pixels in zip(rois, views, strict=True):
+            found = _look(pixels, preset, look, roi, sensitivity, merged)
+            for name, g in found.constants.items():
+                key = f"{name}@{roi}"
+                (cut if _reaches_border(g, roi, width, height, border_px) else whole)[key] = g
+        for group in (whole, cut):
+            if group:
+                found = Layer0(layer0.image, layer0.size, group)
+                merged = merge_layer0(extend_lines(merged, found, tolerances), found,
+                                      tolerances)
     return merged
+
+
+def _reaches_border(geometry, roi, width: int, height: int, border_px: float) -> bool:
+    """Whether a primitive comes within ``border_px`` of a side of ``roi`` that lies
+    inside the image (a side on the image's edge cuts nothing)."""
+    pts = np.asarray(geometry.points(), dtype=np.float64).reshape(-1, 2)
+    x, y, w, h = roi
+    sides = ((x > 0, np.abs(pts[:, 0] - x)), (x + w < width, np.abs(pts[:, 0] - (x + w))),
+             (y > 0, np.abs(pts[:, 1] - y)), (y + h < height, np.abs(pts[:, 1] - (y + h))))
+    return any(inside and bool((dist <= border_px).any()) for inside, dist in sides)
 
 
 def extend_lines(old: Layer0, new: Layer0, tolerances, piece_iou: float = 0.95) -> Layer0:
@@ -187,3 +361,113 @@ def reachable_labels(manifest) -> dict[str, set[str]]:
                     reach[kind] |= gained
                     changed = True
     return reach
+
+
+def _union_area(boxes, size: tuple[int, int]) -> int:
+    """Pixels covered by the union of integer boxes inside an image of ``size``."""
+    mask = np.zeros((size[1], size[0]), dtype=bool)
+    for x, y, w, h in boxes:
+        mask[y:y + h, x:x + w] = True
+    return int(mask.sum())
+
+
+def _inside_some(box, detections) -> bool:
+    """Whether the centre of ``box`` lies in some detection's box."""
+    cx, cy = box[0] + box[2] / 2.0, box[1] + box[3] / 2.0
+    return any(d.bbox[0] <= cx <= d.bbox[0] + d.bbox[2] and d.bbox[1] <= cy <= d.bbox[1] + d.bbox[3]
+               for d in detections)
+
+
+def _covered(part, detections) -> bool:
+    return any(part.primitives <= d.primitives for d in detections)
+
+
+def plan_rois(parts, primitives, detections, priors, size: tuple[int, int], manifest,
+              reach: dict[str, set[str]], options: RoiOptions | None = None
+              ) -> list[tuple[int, int, int, int]]:
+    """Regions of interest for active vision, from every hypothesis that could grow.
+
+    The decision module's two cases (§3.3.3, :func:`hmlv.hierarchy.decision.
+    plan_active_vision`) look at parts that no detection explains.  With much of the
+    evidence missing, most objects leave no propagated part at all, only a lone
+    primitive or two; so here every *partial hypothesis* may seed a region: each
+    propagated part and (with ``options.primitives``) each layer-0 primitive that no
+    detection covers (nor, for a primitive, holds in its box: it is most likely a
+    stroke of that object) and, with a class prior, whose kind can become one of the
+    prior's classes (``reach``).  Without a prior every part seeds: the
+    L-structures of the real model lead to no object in its rules, yet the thesis
+    uses them to say where to look (§4.5.1).
+
+    A region is sized to the object the part could belong to: a propagated part's
+    box grown by ``manifest.roi_margin`` of its larger side (the part spans most of
+    its object), a primitive's box grown by ``options.primitive_grow`` of its larger
+    side on every side (a side of a square leaves the rest of the square on either
+    side of it), at least ``manifest.roi_min`` pixels a side.  Regions that overlap
+    are merged (:func:`hmlv.hierarchy.decision.merge_boxes`); then they are kept,
+    higher-layer and more probable seeds first (then longer ones), while there are at
+    most ``options.max_rois`` and they cover at most ``options.max_area`` of the
+    image, so the relaxed layer 0 looks at a bounded number of pixels.  A class
+    prior that no detection satisfies adds the favoured quadrants (or the whole
+    image), as in §3.3.3's second case.
+
+    Parameters
+    ----------
+    parts : list of Part
+        Propagated parts of the last pass.
+    primitives : list of Part
+        The layer-0 primitives as parts (:func:`hmlv.hierarchy.runner.primitive_parts`).
+    detections : list of Detection
+        The current final detections.
+    priors : Priors
+    size : (int, int)
+        Image width and height.
+    manifest : Manifest
+        ``roi_margin`` and ``roi_min``.
+    reach : dict
+        :func:`reachable_labels` of the manifest.
+    options : RoiOptions, optional
+
+    Returns
+    -------
+    list of (x, y, w, h)
+        Integer regions inside the image, sorted.
+    """
+    from hmlv.hierarchy.decision import expand_box, merge_boxes, quadrant_box, quadrant_of
+
+    options = options or RoiOptions()
+    favoured = priors.favoured_quadrants()
+    wanted = set(priors.classes)
+    seeds: list[tuple[tuple, tuple[int, int, int, int]]] = []
+    lone = primitives if options.primitives else []
+    for part, grow in [(p, manifest.roi_margin) for p in parts] + [
+            (p, options.primitive_grow) for p in lone]:
+        if wanted and not wanted & reach.get(part.kind, set()):
+            continue
+        if _covered(part, detections):
+            continue
+        box = part.bbox()
+        if part.layer == 0 and _inside_some(box, detections):
+            continue
+        if max(box[2], box[3]) < options.min_seed_px:
+            continue
+        if favoured and quadrant_of(box, size) not in favoured:
+            continue
+        roi = expand_box(box, grow, manifest.roi_min, size)
+        seeds.append(((-part.layer, -part.probability, -float(np.hypot(box[2], box[3]))),
+                      roi))
+    seeds.sort(key=lambda s: s[0])
+    budget = options.max_area * size[0] * size[1]
+    chosen: list[tuple[int, int, int, int]] = []
+    for _, roi in seeds:
+        trial = merge_boxes(chosen + [roi])
+        if len(trial) > options.max_rois or _union_area(trial, size) > budget:
+            continue
+        chosen = trial
+    found = {d.label for d in detections}
+    if wanted and not wanted <= found:
+        extra = ([quadrant_box(q, size) for q in favoured] if favoured
+                 else [(0, 0, size[0], size[1])])
+        chosen = merge_boxes(chosen + extra)
+    elif favoured and not any(quadrant_of(d.bbox, size) in favoured for d in detections):
+        chosen = merge_boxes(chosen + [quadrant_box(q, size) for q in favoured])
+    return chosen

@@ -1,8 +1,9 @@
 """``hmlv.detect``: the whole system on one image (thesis Fig. 3.1).
 
-Image -> layer 0 (strict preset) -> layers 1..N -> decision -> active vision
-(relaxed preset on regions of interest, merged evidence, layers 1..N again, at
-most ``av_rounds`` times) -> final MAP over labels -> detections.
+Image -> layer 0 (strict preset, or evidence given) -> layers 1..N -> decision ->
+active vision (regions of interest from every partial hypothesis,
+:func:`~hmlv.hierarchy.active.plan_rois`; relaxed preset there, merged evidence,
+layers 1..N again, at most ``av_rounds`` times) -> final MAP over labels -> detections.
 """
 
 from __future__ import annotations
@@ -15,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from hmlv.errors import ConfigError, did_you_mean
-from hmlv.hierarchy.active import look_harder, reachable_labels, unexplained_parts
-from hmlv.hierarchy.decision import Detection, Priors, final_map, plan_active_vision
+from hmlv.hierarchy.active import LOOKS, RoiOptions, look_harder, plan_rois, reachable_labels
+from hmlv.hierarchy.decision import Detection, Priors, final_map
 from hmlv.hierarchy.layermodel import LoadedModel, load_model
-from hmlv.hierarchy.runner import HierarchyResult, RunOptions, run_hierarchy
+from hmlv.hierarchy.runner import HierarchyResult, RunOptions, primitive_parts, run_hierarchy
 
 __all__ = ["DetectOptions", "ImageResult", "detect", "check_priors", "DEFAULT_MODEL"]
 
@@ -46,6 +47,12 @@ class DetectOptions:
         Directory to write every layer's ``.mln`` / ``.db`` to.
     preset : str, optional
         Vision preset (default: the manifest's).
+    rois : RoiOptions
+        Bounds on the regions of interest of active vision (:func:`plan_rois`).
+    looks : tuple of str
+        The looks active vision takes at each region, in order
+        (:func:`~hmlv.hierarchy.active.look_harder`): ``"relaxed"``, ``"initial"``,
+        ``"sensitive"``.
     """
 
     active_vision: bool = True
@@ -55,12 +62,17 @@ class DetectOptions:
     priors: Priors = field(default_factory=Priors)
     keep_layers: str | Path | None = None
     preset: str | None = None
+    rois: RoiOptions = field(default_factory=RoiOptions)
+    looks: tuple[str, ...] = ("relaxed",)
 
     def __post_init__(self) -> None:
         if self.av_rounds < 0:
             raise ConfigError(f"av_rounds must be >= 0, not {self.av_rounds}")
         if self.method not in ("bp", "mcsat"):
             raise ConfigError(f"inference must be 'bp' or 'mcsat', not '{self.method}'")
+        bad = [look for look in self.looks if look not in LOOKS]
+        if not self.looks or bad:
+            raise ConfigError(f"looks must be some of {', '.join(LOOKS)}, not {self.looks}")
 
 
 @dataclass(frozen=True)
@@ -126,7 +138,7 @@ def check_priors(manifest, priors: Priors) -> None:
 
 
 def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
-           options: DetectOptions | None = None, **kwargs) -> ImageResult:
+           options: DetectOptions | None = None, layer0=None, **kwargs) -> ImageResult:
     """Detect the objects of one image with a hierarchical MLN model.
 
     Parameters
@@ -137,6 +149,10 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
         A model directory (``mln_files/synthetic``) or a bundled model's name.
     options : DetectOptions, optional
         Settings; or give its fields as keywords (``active_vision=False``).
+    layer0 : Layer0, optional
+        Layer-0 evidence to start from instead of extracting it from the image (the
+        image is still read: active vision re-extracts its regions of interest).  Its
+        size must be the image's.
 
     Returns
     -------
@@ -148,6 +164,8 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
         The image cannot be read.
     ModelError
         The model directory, its manifest or a layer file is malformed.
+    ConfigError
+        ``layer0`` is not the size of the image.
 
     Examples
     --------
@@ -171,9 +189,13 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
     pixels = load_image(image)
     name = "<array>" if isinstance(image, np.ndarray) else os.fspath(image)
     preset = load_preset(preset_name, relaxed=False)
-    from hmlv.vision.extract import extract_layer0
+    if layer0 is None:
+        from hmlv.vision.extract import extract_layer0
 
-    layer0 = extract_layer0(pixels, preset, image_name=name)
+        layer0 = extract_layer0(pixels, preset, image_name=name)
+    elif tuple(int(v) for v in layer0.size) != (pixels.shape[1], pixels.shape[0]):
+        raise ConfigError(f"layer-0 evidence of size {tuple(layer0.size)} given for an image "
+                          f"of size {(pixels.shape[1], pixels.shape[0])}")
     size = tuple(int(v) for v in layer0.size)
     _add(timings, "layer0", time.perf_counter() - t0)
     stem = Path(name).stem + "-" if name != "<array>" else ""
@@ -194,14 +216,15 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
     rounds: list[list[tuple[int, int, int, int]]] = []
     for _ in range(options.av_rounds if options.active_vision else 0):
         t2 = time.perf_counter()
-        loose = unexplained_parts(passes[-1].parts, detections)
-        rois = plan_active_vision(loose, detections, options.priors, size, manifest.roi_margin,
-                                  manifest.roi_min, lambda p: reach.get(p.kind, set()))
+        lone = [p for ps in primitive_parts(loaded, layer0).values() for p in ps]
+        rois = plan_rois(passes[-1].parts, lone, detections, options.priors, size, manifest,
+                         reach, options.rois)
         _add(timings, "decision", time.perf_counter() - t2)
         if not rois:
             break
         t3 = time.perf_counter()
-        merged = look_harder(pixels, layer0, preset_name, rois, preset.tolerances)
+        merged = look_harder(pixels, layer0, preset_name, rois, preset.tolerances,
+                             tuple(options.looks))
         _add(timings, "active_vision", time.perf_counter() - t3)
         rounds.append(rois)
         if len(merged.constants) == len(layer0.constants):

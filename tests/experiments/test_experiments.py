@@ -67,8 +67,6 @@ def HEAD_OBJECTS(result):
     return result.header.index("objects")
 
 
-@pytest.mark.xfail(reason="hmlv's active vision does not raise recall on the quick "
-                          "salt-and-pepper set (reported to the lead)", strict=False)
 def test_noise_active_vision_raises_recall_on_noisy_images(out):
     result = _run("noise", out)
     on = _value(result, "recall", method="bp", active_vision=True, noise=0.02)
@@ -84,6 +82,9 @@ def test_incompleteness_recall_falls_and_active_vision_helps(out):
     half_av = _value(result, "recall", method="bp", active_vision=True, removed=0.5)
     assert full > half
     assert half_av > half
+    # issue 7's target (R >= 0.8 at 50 % removed, with AV) holds at the quick size too:
+    # regions around lone primitives find objects that kept no part
+    assert half_av >= 0.8
     kept_full = _value(result, "primitives_kept", method="bp", active_vision=False, removed=0.0)
     kept_half = _value(result, "primitives_kept", method="bp", active_vision=False, removed=0.5)
     assert abs(kept_half - kept_full / 2) <= 3  # round(n/2) per image, three images
@@ -185,5 +186,20 @@ def test_texture_quick_runs_the_available_rows(out):
     _check_files(result, "not reproduced")
     assert {(r[0], r[1]) for r in result.rows} == {
         ("synthetic", "hierarchy, shape only"), ("icub", "hierarchy, shape only"),
-        ("real", "hierarchy, texture + shape")}
-    assert _value(result, "thesis_precision", dataset="real") == 0.85
+        ("real", "hierarchy, texture + shape"), ("icub", "baseline, texture only"),
+        ("real", "baseline, texture only")}
+    assert _value(result, "thesis_precision", dataset="real",
+                  system="hierarchy, texture + shape") == 0.85
+    assert _value(result, "model", dataset="icub", system="baseline, texture only") == "texture"
+
+
+def test_texture_baseline_is_less_precise_than_the_hierarchy(out):
+    """Table 4.8's shape: texture alone takes textured regions that are not cubes."""
+    if shutil.which("povray") is None:
+        pytest.skip("povray is not installed")
+    result = _run("texture", out)
+    base = _value(result, "precision", dataset="icub", system="baseline, texture only")
+    hier = _value(result, "precision", dataset="icub", system="hierarchy, shape only")
+    assert base < hier
+    # the iCub rows count cubes only: the one cube of the scene in each of its 3 views
+    assert _value(result, "objects", dataset="icub", system="baseline, texture only") == 3
