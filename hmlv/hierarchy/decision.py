@@ -41,11 +41,16 @@ class DecisionRule:
         ``None``: boxes compete by IoU alone.
     min_quality : float
         Candidates whose quality is below this are no detections (0: all are).
+    inside_any_label : bool
+        ``inside`` also applies to candidates of different labels: one region holds one
+        object, so a reading nested in a better one of another label (a cube read on a
+        sphere's shading) loses to it.
     """
 
     tie: float = 0.0
     inside: float | None = None
     min_quality: float = 0.0
+    inside_any_label: bool = False
 
     def __post_init__(self) -> None:
         if self.tie < 0:
@@ -185,7 +190,7 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     for cand in order:
         rule = cand.rule or DecisionRule()
         if all(iou(cand.bbox, k.bbox) < region_iou and not _shares(k, cand, share)
-               and not _nested(k, cand, rule.inside) for k in kept):
+               and not _nested(k, cand, rule.inside, rule.inside_any_label) for k in kept):
             kept.append(cand)
     return sorted(kept, key=lambda d: (-d.probability, -d.score))
 
@@ -204,10 +209,11 @@ def inside_fraction(a, b) -> float:
     return float(iw * ih / area) if area > 0 else 0.0
 
 
-def _nested(a: Detection, b: Detection, fraction: float | None) -> bool:
-    """Whether two candidates of one label have the smaller box at least ``fraction``
-    inside the larger one (``None``: never)."""
-    if fraction is None or a.label != b.label:
+def _nested(a: Detection, b: Detection, fraction: float | None, any_label: bool = False
+            ) -> bool:
+    """Whether two candidates of one label (of any labels with ``any_label``) have the
+    smaller box at least ``fraction`` inside the larger one (``None``: never)."""
+    if fraction is None or (a.label != b.label and not any_label):
         return False
     small, large = (a, b) if a.bbox[2] * a.bbox[3] <= b.bbox[2] * b.bbox[3] else (b, a)
     return inside_fraction(small.bbox, large.bbox) >= fraction

@@ -188,7 +188,8 @@ _KEYS = {
                  "decision", "kinds", "layers", "objects"},
     "interface": {"factor", "min_probability", "scope", "max_parts", "tie"},
     "soft_evidence": {"weight_bound"},
-    "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality"},
+    "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality",
+                 "inside_any_label"},
     "kind": {"type", "predicate", "layer0", "prefix", "geometry"},
     "layer": {"file", "interface", "inputs", "evidence", "outputs"},
     "evidence": {"predicate", "routine"},
@@ -331,6 +332,13 @@ def load_manifest(model: str | Path) -> Manifest:
 
     soft = data.get("soft_evidence", {})
     decision = data.get("decision", {})
+
+    def _flag(value, key: str) -> bool:
+        if not isinstance(value, bool):
+            raise ModelError(f"decision {key} must be true or false, not {value!r}",
+                             _span(path, text, key))
+        return value
+
     for what, entry in (("soft_evidence", soft), ("decision", decision)):
         if not isinstance(entry, dict):
             raise ModelError(f"'{what}' must be an object", _span(path, text, what))
@@ -339,7 +347,9 @@ def load_manifest(model: str | Path) -> Manifest:
         rule_of_decision = DecisionRule(
             tie=float(decision.get("tie", 0.0)),
             inside=None if decision.get("inside") is None else float(decision["inside"]),
-            min_quality=float(decision.get("min_quality", 0.0)))
+            min_quality=float(decision.get("min_quality", 0.0)),
+            inside_any_label=_flag(decision.get("inside_any_label", False),
+                                   "inside_any_label"))
     except (TypeError, ValueError) as error:
         message = getattr(error, "message", str(error))
         raise ModelError(f"bad decision entry: {message}", _span(path, text, "decision")

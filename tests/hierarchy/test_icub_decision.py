@@ -120,3 +120,25 @@ def test_ties_go_to_the_better_supported_reading_and_weak_ones_are_dropped():
         DecisionRule(inside=1.5)
     with pytest.raises(ConfigError):
         DecisionRule(min_quality=-0.1)
+
+
+def test_a_cube_read_on_a_sphere_loses_to_the_sphere_only_with_inside_any_label():
+    rule = DecisionRule(tie=0.2, inside=0.6, min_quality=0.5, inside_any_label=True)
+    sphere = Detection("sphere", (361, 145, 73, 73), 0.615, ("S1",), frozenset(["S1"]),
+                       quality=1.0, rank=0.615 + 0.2, rule=rule)
+    # a cube reading on the sphere's shading: IoU 0.45, 41 / 47 of its height and all
+    # of its width inside the sphere's box (fraction 0.87), ranked 0.646 + 0.2 * 0.586
+    shading = _graded((370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.586, rule)
+    assert iou_of(sphere, shading) < 0.5
+    assert [d.label for d in final_map([shading, sphere])] == ["sphere"]
+    # by label alone (the default) the two are no competitors
+    assert sorted(d.label for d in final_map([shading, _graded(
+        (370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.586, RULE),
+        Detection("sphere", (361, 145, 73, 73), 0.615, ("S1",), frozenset(["S1"]),
+                  quality=1.0, rank=0.815, rule=RULE)])) == ["cube", "sphere"]
+    # a well supported cube ranks above the sphere (0.646 + 0.2 * 0.9 > 0.815) and wins
+    solid = _graded((370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.9, rule)
+    assert [d.label for d in final_map([sphere, solid])] == ["cube"]
+    # a cube beside the sphere, 20 of its 61 px wide inside the sphere's box, stays
+    beside = _graded((414, 160, 61, 60), "ijklmnop", ["SC9", "LS21"], 0.646, 0.586, rule)
+    assert sorted(d.label for d in final_map([beside, sphere])) == ["cube", "sphere"]

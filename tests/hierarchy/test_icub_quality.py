@@ -167,6 +167,20 @@ def test_manifest_reads_quality_tie_and_decision_settings():
     assert manifest.interface.tie > 0
     assert manifest.decision.inside is not None and manifest.decision.min_quality > 0
     assert load_manifest("synthetic").decision.inside is None
+    assert manifest.decision.inside_any_label is True
+    assert load_manifest("synthetic").decision.inside_any_label is False
+
+
+def test_a_decision_flag_that_is_no_boolean_fails_with_its_line(tmp_path):
+    model = _copy(tmp_path)
+
+    def change(data):
+        data["decision"]["inside_any_label"] = "false"
+
+    _edit(model, change)
+    with pytest.raises(ModelError, match="inside_any_label must be true or false") as info:
+        load_manifest(model)
+    assert info.value.span is not None and "inside_any_label" in info.value.span.source_line
 
 
 @pytest.mark.parametrize("where, key", [("interface", "max_part"), ("decision", "min_qualty"),
@@ -237,3 +251,4 @@ def _tolerances():
     from hmlv.vision.presets import load_preset
 
     return load_preset("icub").tolerances
+
