@@ -276,8 +276,11 @@ class MCSatEngine:
             self._block_of[net.block_vars[net.block_ptr[b]:net.block_ptr[b + 1]]] = b
         self._fresh = lambda: valid_block_state(lnet.train_state, net.block_ptr, net.block_vars,
                                                 rng)
-        self.states = [self._fresh() for _ in range(self.n_chains)]
+        self.states = np.stack([self._fresh() for _ in range(self.n_chains)])
         self._occ = lnet.network.occurrences()
+        self._block_vars = net.block_vars.astype(np.int64)
+        self._lits = net.lits.astype(np.int64)
+        self._occ64 = self._occ[1].astype(np.int64)
 
     def stats(self, w: np.ndarray) -> CountStats:
         """Sample moments at ``w``."""
@@ -287,18 +290,15 @@ class MCSatEngine:
             return CountStats(np.zeros(k), np.zeros(k), centered=np.zeros((1, k)), n_samples=1)
         occ_ptr, occ = self._occ
         weights = lnet.clause_weights(w)
-        lits = net.lits.astype(np.int64)
-        occ64 = occ.astype(np.int64)
+        lits, occ64 = self._lits, self._occ64
         share = np.full(self.n_chains, self.n_samples // self.n_chains)
         share[: self.n_samples % self.n_chains] += 1
         if not self.persistent:
-            self.states = [self._fresh() for _ in self.states]
-        parts = [kernels.mcsat_counts(
-            self.rng, state, net.lit_ptr, lits, occ_ptr, occ64, weights, net.hard, lnet.param,
-            lnet.coef, lnet.n_weights, int(k), self.burn_in, self.sweeps, self.walk_steps,
-            self._block_of, net.block_ptr, net.block_vars.astype(np.int64), self.pair_moves)
-            for state, k in zip(self.states, share, strict=True) if k > 0]
-        samples = np.concatenate(parts, axis=0)
+            self.states = np.stack([self._fresh() for _ in range(self.n_chains)])
+        samples = kernels.mcsat_chains(
+            self.rng, self.states, share, net.lit_ptr, lits, occ_ptr, occ64, weights, net.hard,
+            lnet.param, lnet.coef, lnet.n_weights, self.burn_in, self.sweeps, self.walk_steps,
+            self._block_of, net.block_ptr, self._block_vars, self.pair_moves)
         if self.accumulate:
             w_now = np.array(w, dtype=np.float64, copy=True)
             for old_w, old_samples in reversed(self._recent):

@@ -9,6 +9,11 @@
   the slice is left invariant), and optionally with pair moves (two variables
   of one clause flipped together, also symmetric).  Returns the per-parameter
   counts of every sample, for the gradient and the Hessian-vector products.
+  :func:`mcsat_chains` runs several chains in one call (same draws as one
+  call per chain).  Speed: a single flip is checked before any count changes
+  (one read of the variable's clauses when it is refused); a pair move is dropped before any count
+  changes when a clause of one atom without the other surely breaks; the
+  proposals draw one uniform each (``rng.integers`` costs ~40 ns in numba).
 * :func:`maxwalksat`: MaxWalkSAT (Kautz et al. 1997) for the MAP state voted
   perceptron follows.
 
@@ -22,7 +27,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["mcsat_counts", "maxwalksat"]
+__all__ = ["mcsat_counts", "mcsat_chains", "maxwalksat"]
 
 
 @numba.njit(cache=True)
@@ -69,7 +74,7 @@ def _restart(rng, state, lit_ptr, lits, occ_ptr, occ, selected, walk_steps, nois
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _apply(v, state, ntrue, occ_ptr, occ):
     """Flip variable ``v`` and update the true-literal counts (its own inverse)."""
     t_lit = 2 * v + (1 - state[v])
@@ -81,21 +86,207 @@ def _apply(v, state, ntrue, occ_ptr, occ):
     state[v] = 1 - state[v]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _below(rng, n):
     """A uniform integer in [0, n) (cheaper than ``rng.integers`` inside numba)."""
     return min(int(rng.random() * n), n - 1)
 
 
-@numba.njit(cache=True)
-def _breaks(v, ntrue, occ_ptr, occ, selected):
-    """Whether a kept clause containing ``v`` is violated now."""
-    for lit in range(2 * v, 2 * v + 2):
-        for j in range(occ_ptr[lit], occ_ptr[lit + 1]):
-            c = occ[j]
-            if (selected[c] == 1 and ntrue[c] == 0) or (selected[c] == 2 and ntrue[c] > 0):
-                return True
+@numba.njit(cache=True, inline="always")
+def _broken_by(v, state, ntrue, occ_ptr, occ, selected):
+    """Whether the flip of ``v`` just made violated a kept clause that holds ``v``.
+
+    A kept-satisfied clause can only break where ``v``'s literal went false, a
+    kept-unsatisfied one only where it went true, so each list is checked for
+    one condition.  Exact in every case:
+    the counts are the ones after the flip (of one variable or of a pair).
+    """
+    lost = 2 * v + state[v]          # the literal of v that was true before the flip
+    for j in range(occ_ptr[lost], occ_ptr[lost + 1]):
+        c = occ[j]
+        if selected[c] == 1 and ntrue[c] == 0:
+            return True
+    gained = lost ^ 1
+    for j in range(occ_ptr[gained], occ_ptr[gained + 1]):
+        c = occ[j]
+        if selected[c] == 2 and ntrue[c] > 0:
+            return True
     return False
+
+
+@numba.njit(cache=True, inline="always")
+def _flip_keeps(v, state, ntrue, occ_ptr, occ, selected):
+    """Whether flipping ``v`` keeps every kept clause as kept, without flipping it.
+
+    Exact for a variable no clause holds twice (every count it touches moves by one).
+    """
+    t_lit = 2 * v + (1 - state[v])
+    for j in range(occ_ptr[t_lit], occ_ptr[t_lit + 1]):
+        c = occ[j]
+        if selected[c] == 1 and ntrue[c] == 1:
+            return False
+    f_lit = t_lit ^ 1
+    for j in range(occ_ptr[f_lit], occ_ptr[f_lit + 1]):
+        if selected[occ[j]] == 2:
+            return False
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def _holds(c, v, lit_ptr, lits):
+    for j in range(lit_ptr[c], lit_ptr[c + 1]):
+        if lits[j] >> 1 == v:
+            return True
+    return False
+
+
+@numba.njit(cache=True, inline="always")
+def _pair_may_keep(u, v, state, ntrue, lit_ptr, lits, occ_ptr, occ, selected):
+    """False when flipping ``u`` and ``v`` surely breaks a kept clause of ``u`` without ``v``.
+
+    For a variable no clause holds twice; it reads ``u``'s clauses only and
+    stops at the first sure break, so most doomed pair moves cost little.
+    True does not promise the move is accepted (clauses holding both decide).
+    """
+    t_lit = 2 * u + (1 - state[u])
+    for j in range(occ_ptr[t_lit], occ_ptr[t_lit + 1]):
+        c = occ[j]
+        if selected[c] == 1 and ntrue[c] == 1 and not _holds(c, v, lit_ptr, lits):
+            return False
+    f_lit = t_lit ^ 1
+    for j in range(occ_ptr[f_lit], occ_ptr[f_lit + 1]):
+        c = occ[j]
+        if selected[c] == 2 and not _holds(c, v, lit_ptr, lits):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _single_vars(n_vars, lit_ptr, lits):
+    """True for every variable that no clause holds twice (as ``v v ...`` or ``v v !v``)."""
+    single = np.ones(n_vars, dtype=np.bool_)
+    for c in range(lit_ptr.shape[0] - 1):
+        for j in range(lit_ptr[c], lit_ptr[c + 1]):
+            for k in range(j + 1, lit_ptr[c + 1]):
+                if lits[j] >> 1 == lits[k] >> 1:
+                    single[lits[j] >> 1] = False
+    return single
+
+
+@numba.njit(cache=True)
+def _clause_kinds(weight, hard):
+    """Per clause: 0 never kept (weight 0), 1 hard, 2 positive weight, 3 negative weight."""
+    kind = np.zeros(weight.shape[0], dtype=np.int8)
+    for c in range(weight.shape[0]):
+        if hard[c]:
+            kind[c] = 1
+        elif weight[c] > 0.0:
+            kind[c] = 2
+        elif weight[c] < 0.0:
+            kind[c] = 3
+    return kind
+
+
+@numba.njit(cache=True)
+def _mcsat_chain(rng, state, out, row0, n_samples, n_burn, sweeps, walk_steps, pair_moves,
+                 lit_ptr, lits, occ_ptr, occ, param, coef, block_of, block_ptr, block_vars,
+                 kind, keep_prob, multi, single, selected):
+    """One chain of :func:`mcsat_counts`: its samples go to rows ``row0 ...`` of ``out``."""
+    n_clauses = lit_ptr.shape[0] - 1
+    n_vars = state.shape[0]
+    ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
+    n_multi = multi.shape[0]
+    for step in range(n_burn + n_samples):
+        for c in range(n_clauses):
+            k = kind[c]
+            sel = 0
+            if k == 2:
+                if ntrue[c] > 0 and rng.random() < keep_prob[c]:
+                    sel = 1
+            elif k == 1:
+                if ntrue[c] > 0:
+                    sel = 1
+            elif k == 3:
+                if ntrue[c] == 0 and rng.random() < keep_prob[c]:
+                    sel = 2
+            selected[c] = sel
+        if walk_steps > 0 and block_vars.shape[0] == 0:
+            if _restart(rng, state, lit_ptr, lits, occ_ptr, occ, selected, walk_steps, 0.5):
+                ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
+        for _ in range(sweeps * n_vars):
+            # the SampleSAT-style chain (walk_steps > 0) keeps its former draw, so its
+            # results stay as they were; the persistent chains use the cheaper one
+            v = rng.integers(0, n_vars) if walk_steps > 0 else _below(rng, n_vars)
+            b = block_of[v]
+            if b < 0:
+                if single[v]:
+                    if _flip_keeps(v, state, ntrue, occ_ptr, occ, selected):
+                        _apply(v, state, ntrue, occ_ptr, occ)
+                    continue
+                _apply(v, state, ntrue, occ_ptr, occ)
+                if _broken_by(v, state, ntrue, occ_ptr, occ, selected):
+                    _apply(v, state, ntrue, occ_ptr, occ)
+                continue
+            if state[v] == 1:
+                continue
+            t = -1
+            for j in range(block_ptr[b], block_ptr[b + 1]):
+                if state[block_vars[j]] == 1:
+                    t = block_vars[j]
+            if t < 0:
+                continue
+            _apply(t, state, ntrue, occ_ptr, occ)
+            _apply(v, state, ntrue, occ_ptr, occ)
+            if (_broken_by(t, state, ntrue, occ_ptr, occ, selected)
+                    or _broken_by(v, state, ntrue, occ_ptr, occ, selected)):
+                _apply(v, state, ntrue, occ_ptr, occ)
+                _apply(t, state, ntrue, occ_ptr, occ)
+        if n_multi > 0:
+            for _ in range(pair_moves):
+                # one uniform picks the clause, its fraction the two literals: a choice
+                # that does not depend on the state, so the proposal stays symmetric
+                r = rng.random() * n_multi
+                ci = min(int(r), n_multi - 1)
+                c = multi[ci]
+                start = lit_ptr[c]
+                length = lit_ptr[c + 1] - start
+                r = (r - ci) * (length * (length - 1))
+                pick = min(int(r), length * (length - 1) - 1)
+                i = pick // (length - 1)
+                j = pick - i * (length - 1)
+                if j >= i:
+                    j += 1
+                u = lits[start + i] >> 1
+                v = lits[start + j] >> 1
+                if u == v:
+                    continue
+                if single[u] and single[v] and not (
+                        _pair_may_keep(u, v, state, ntrue, lit_ptr, lits, occ_ptr, occ, selected)
+                        and _pair_may_keep(v, u, state, ntrue, lit_ptr, lits, occ_ptr, occ,
+                                           selected)):
+                    continue
+                _apply(u, state, ntrue, occ_ptr, occ)
+                _apply(v, state, ntrue, occ_ptr, occ)
+                if (_broken_by(u, state, ntrue, occ_ptr, occ, selected)
+                        or _broken_by(v, state, ntrue, occ_ptr, occ, selected)):
+                    _apply(v, state, ntrue, occ_ptr, occ)
+                    _apply(u, state, ntrue, occ_ptr, occ)
+        if step >= n_burn:
+            row = row0 + step - n_burn
+            for c in range(n_clauses):
+                if ntrue[c] > 0 and param[c] >= 0:
+                    out[row, param[c]] += coef[c]
+
+
+@numba.njit(cache=True)
+def _setup(lit_ptr, lits, weight, hard, n_vars):
+    n_clauses = lit_ptr.shape[0] - 1
+    keep_prob = np.empty(n_clauses)
+    for c in range(n_clauses):
+        keep_prob[c] = 1.0 - np.exp(-abs(weight[c]))
+    multi = np.flatnonzero(lit_ptr[1:] - lit_ptr[:-1] >= 2)
+    return (_clause_kinds(weight, hard), keep_prob, multi, _single_vars(n_vars, lit_ptr, lits),
+            np.zeros(n_clauses, dtype=np.int8))
 
 
 @numba.njit(cache=True)
@@ -110,87 +301,47 @@ def mcsat_counts(rng, state, lit_ptr, lits, occ_ptr, occ, weight, hard, param, c
     no blocks) every step first jumps to a WalkSAT solution of the kept clauses
     from a random start, as SampleSAT does.  ``state`` must respect the blocks.
 
-    ``pair_moves`` pair proposals follow the single flips: pick a
-    clause of two or more literals uniformly (a choice that does not depend on
-    the state), two of its literals uniformly, and flip both variables; accept
-    when every kept clause still holds.  The proposal is symmetric, so the
-    uniform distribution on the slice stays invariant, and it crosses what
-    single flips cannot: two kept clauses ``a v b`` and ``!a v !b`` allow only
-    ``(1,0)`` and ``(0,1)``, which differ in two variables.
+    ``pair_moves`` pair proposals follow the single flips: pick a clause of
+    two or more literals, two of its literals, and flip both variables (a
+    choice that does not depend on the state); accept when every kept clause
+    still holds.  The proposal is symmetric, so the uniform distribution on
+    the slice stays invariant, and it crosses what single flips cannot: two
+    kept clauses ``a v b`` and ``!a v !b`` allow only ``(1,0)`` and ``(0,1)``,
+    which differ in two variables.
     """
-    n_clauses = lit_ptr.shape[0] - 1
-    n_vars = state.shape[0]
-    ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
-    # selected: 0 = free, 1 = keep satisfied, 2 = keep unsatisfied
-    selected = np.zeros(n_clauses, dtype=np.int8)
-    keep_prob = np.empty(n_clauses)
-    for c in range(n_clauses):
-        keep_prob[c] = 1.0 - np.exp(-abs(weight[c]))
+    kind, keep_prob, multi, single, selected = _setup(lit_ptr, lits, weight, hard,
+                                                      state.shape[0])
     out = np.zeros((n_samples, n_weights))
-    multi = np.flatnonzero(lit_ptr[1:] - lit_ptr[:-1] >= 2)
     if block_vars.shape[0] > 0:
         pair_moves = 0
-    for step in range(n_burn + n_samples):
-        for c in range(n_clauses):
-            selected[c] = 0
-            if hard[c]:
-                if ntrue[c] > 0:
-                    selected[c] = 1
-            elif weight[c] > 0.0:
-                if ntrue[c] > 0 and rng.random() < keep_prob[c]:
-                    selected[c] = 1
-            elif weight[c] < 0.0:
-                if ntrue[c] == 0 and rng.random() < keep_prob[c]:
-                    selected[c] = 2
-        if walk_steps > 0 and block_vars.shape[0] == 0:
-            if _restart(rng, state, lit_ptr, lits, occ_ptr, occ, selected, walk_steps, 0.5):
-                ntrue = _true_counts(state, lit_ptr, lits, n_clauses)
-        for _ in range(sweeps * n_vars):
-            v = rng.integers(0, n_vars)
-            b = block_of[v]
-            if b < 0:
-                _apply(v, state, ntrue, occ_ptr, occ)
-                if _breaks(v, ntrue, occ_ptr, occ, selected):
-                    _apply(v, state, ntrue, occ_ptr, occ)
-                continue
-            if state[v] == 1:
-                continue
-            t = -1
-            for j in range(block_ptr[b], block_ptr[b + 1]):
-                if state[block_vars[j]] == 1:
-                    t = block_vars[j]
-            if t < 0:
-                continue
-            _apply(t, state, ntrue, occ_ptr, occ)
-            _apply(v, state, ntrue, occ_ptr, occ)
-            if (_breaks(t, ntrue, occ_ptr, occ, selected)
-                    or _breaks(v, ntrue, occ_ptr, occ, selected)):
-                _apply(v, state, ntrue, occ_ptr, occ)
-                _apply(t, state, ntrue, occ_ptr, occ)
-        if multi.shape[0] > 0:
-            for _ in range(pair_moves):
-                c = multi[_below(rng, multi.shape[0])]
-                start = lit_ptr[c]
-                length = lit_ptr[c + 1] - start
-                i = _below(rng, length)
-                j = _below(rng, length - 1)
-                if j >= i:
-                    j += 1
-                u = lits[start + i] >> 1
-                v = lits[start + j] >> 1
-                if u == v:
-                    continue
-                _apply(u, state, ntrue, occ_ptr, occ)
-                _apply(v, state, ntrue, occ_ptr, occ)
-                if (_breaks(u, ntrue, occ_ptr, occ, selected)
-                        or _breaks(v, ntrue, occ_ptr, occ, selected)):
-                    _apply(v, state, ntrue, occ_ptr, occ)
-                    _apply(u, state, ntrue, occ_ptr, occ)
-        if step >= n_burn:
-            s = step - n_burn
-            for c in range(n_clauses):
-                if ntrue[c] > 0 and param[c] >= 0:
-                    out[s, param[c]] += coef[c]
+    _mcsat_chain(rng, state, out, 0, n_samples, n_burn, sweeps, walk_steps, pair_moves,
+                 lit_ptr, lits, occ_ptr, occ, param, coef, block_of, block_ptr, block_vars,
+                 kind, keep_prob, multi, single, selected)
+    return out
+
+
+@numba.njit(cache=True)
+def mcsat_chains(rng, states, shares, lit_ptr, lits, occ_ptr, occ, weight, hard, param, coef,
+                 n_weights, n_burn, sweeps, walk_steps, block_of, block_ptr, block_vars,
+                 pair_moves=0):
+    """:func:`mcsat_counts` for the chains ``states[k]`` (rows, updated in place) in one call.
+
+    Chain ``k`` gives ``shares[k]`` samples; the result stacks them chain after
+    chain, and draws from ``rng`` in the order the calls of
+    :func:`mcsat_counts` chain by chain would (the same samples, less overhead).
+    """
+    kind, keep_prob, multi, single, selected = _setup(lit_ptr, lits, weight, hard,
+                                                      states.shape[1])
+    out = np.zeros((shares.sum(), n_weights))
+    if block_vars.shape[0] > 0:
+        pair_moves = 0
+    row = 0
+    for k in range(states.shape[0]):
+        if shares[k] > 0:
+            _mcsat_chain(rng, states[k], out, row, shares[k], n_burn, sweeps, walk_steps,
+                         pair_moves, lit_ptr, lits, occ_ptr, occ, param, coef, block_of,
+                         block_ptr, block_vars, kind, keep_prob, multi, single, selected)
+            row += shares[k]
     return out
 
 

@@ -126,18 +126,70 @@ def test_exact_engine_against_brute_force():
     assert stats.hvp(d) == pytest.approx(cov @ d, abs=1e-9)
 
 
-def test_mcsat_engine_matches_exact_moments():
-    rng = np.random.default_rng(9)
-    lnet, wmap = _network(rng)
-    w = np.array([1.5, 1.1, -0.8, -0.3, 0.7, 0.4])
-    exact = ExactEngine(lnet).stats(w)
-    engine = MCSatEngine(lnet, 20000, np.random.default_rng(1))
+#: the squared deviations of a rare count are heavily skewed, which skews the z-score of its
+#: variance (negative tail: a run that rarely visits the count also underestimates its spread);
+#: at 80,000 samples a correct sampler still reached |z| = 6.8 once in 100 seeds, at 320,000
+#: its largest |z| of the 12 over 60 seeds was 3.6 (single flips) and 3.1 (with pair moves)
+N_CHAINS, PER_CHAIN = 512, 625
+#: |z| allowed for every mean and variance.  Samplers biased on purpose (a clause type never
+#: kept, pair moves that check only one atom's clauses, negative-weight clauses kept with
+#: probability 1 - exp(-0.8|w|)) gave |z| of 32 to 215 on 10 seeds each
+Z_MAX = 6.0
+
+
+def moment_z_scores(samples: np.ndarray, exact, n_chains: int = N_CHAINS) -> np.ndarray:
+    """z-scores of the sampled means and variances against the exact ones, by chain means.
+
+    ``samples`` holds ``n_chains`` independent chains one after another (as
+    :class:`MCSatEngine` concatenates them).  The chains are the independent
+    replicates: each chain's mean count and mean squared deviation from the
+    exact mean are one draw each, so their spread over the chains gives the
+    standard error of the pooled estimate, whatever the autocorrelation inside
+    a chain.  Returns (2, K): row 0 the means, row 1 the variances; a
+    parameter that never varies gets 0 when it matches exactly and inf otherwise.
+    """
+    per_chain = samples.reshape(n_chains, -1, samples.shape[1])
+    stats = (per_chain.mean(axis=1), ((per_chain - exact.mean) ** 2).mean(axis=1))
+    z = np.zeros((2, samples.shape[1]))
+    for row, (batch, target) in enumerate(zip(stats, (exact.mean, exact.var), strict=True)):
+        diff = batch.mean(axis=0) - target
+        se = batch.std(axis=0, ddof=1) / np.sqrt(n_chains)
+        flat = se < 1e-12
+        z[row] = np.where(flat, np.where(np.abs(diff) < 1e-9, 0.0, np.inf),
+                          diff / np.where(flat, 1.0, se))
+    return z
+
+
+def _mcsat_samples(lnet, w, seed, pair_moves):
+    engine = MCSatEngine(lnet, N_CHAINS * PER_CHAIN, np.random.default_rng(seed),
+                         n_chains=N_CHAINS, pair_moves=pair_moves)
     engine.stats(w)                                    # burn in
     stats = engine.stats(w)
-    se = np.sqrt(exact.var / 20000) + 1e-9
-    # 32 persistent chains: samples are correlated, so allow 10 iid standard errors
-    assert np.all(np.abs(stats.mean - exact.mean) < 10 * se + 1e-6)
-    assert stats.var == pytest.approx(exact.var, rel=0.1, abs=0.02)
+    return stats.centered + stats.mean
+
+
+W_MOMENTS = np.array([1.5, 1.1, -0.8, -0.3, 0.7, 0.4])
+
+
+@pytest.mark.parametrize("pair_moves", [0.0, 0.25])
+def test_mcsat_engine_matches_exact_moments(pair_moves):
+    rng = np.random.default_rng(9)
+    lnet, wmap = _network(rng)
+    exact = ExactEngine(lnet).stats(W_MOMENTS)
+    samples = _mcsat_samples(lnet, W_MOMENTS, 1, pair_moves)
+    z = moment_z_scores(samples, exact)
+    assert np.all(np.abs(z) < Z_MAX), z
+
+
+def test_moment_check_rejects_a_slightly_wrong_distribution():
+    # the same sampler aimed at a weight 0.1 off (z near 55): a bias far
+    # smaller than a sampler mistake gives must fail the check above, with room to spare
+    rng = np.random.default_rng(9)
+    lnet, wmap = _network(rng)
+    exact = ExactEngine(lnet).stats(W_MOMENTS)
+    off = W_MOMENTS + np.array([0.0, 0.0, 0.0, 0.1, 0.0, 0.0])
+    z = moment_z_scores(_mcsat_samples(lnet, off, 1, 0.25), exact)
+    assert np.max(np.abs(z)) > 2 * Z_MAX, z
 
 
 def test_maxwalksat_finds_the_map_state():
@@ -163,3 +215,65 @@ def test_mcsat_respects_hard_clauses():
     assert np.all(out[:, 0] == 1.0)
     # allowed states (1,0), (0,1), (1,1) weigh e^-1, 1, e^-1: P(x0) = 2e^-1 / (2e^-1 + 1)
     assert out[:, 1].mean() == pytest.approx(2 * np.exp(-1) / (2 * np.exp(-1) + 1), abs=0.03)
+
+
+def _csr(clauses, n_vars):
+    """lit_ptr, lits, occ_ptr, occ of clauses given as lists of literals ``2*var + negated``."""
+    lit_ptr = np.cumsum([0] + [len(c) for c in clauses]).astype(np.int64)
+    lits = np.array([lit for c in clauses for lit in c], dtype=np.int64)
+    by_lit = [[c for c, lits_c in enumerate(clauses) for lit in lits_c if lit == target]
+              for target in range(2 * n_vars)]
+    occ_ptr = np.cumsum([0] + [len(x) for x in by_lit]).astype(np.int64)
+    occ = np.array([c for x in by_lit for c in x], dtype=np.int64)
+    return lit_ptr, lits, occ_ptr, occ
+
+
+def test_mcsat_with_a_variable_held_twice_by_a_clause():
+    # a v !a v b (a tautology, weight -1: never unsatisfied, never kept), a v a (1.2: the count
+    # moves by two when a flips), !a v b (0.7), b (-0.4); vars a = 0, b = 1
+    clauses = [[0, 1, 2], [0, 0], [1, 2], [2]]
+    weight = np.array([-1.0, 1.2, 0.7, -0.4])
+    lit_ptr, lits, occ_ptr, occ = _csr(clauses, 2)
+    states = np.array(list(itertools.product([0, 1], repeat=2)), dtype=np.int8)
+    sat = np.array([[any(s[lit >> 1] != (lit & 1) for lit in c) for c in clauses]
+                    for s in states], dtype=float)
+    p = np.exp(sat @ weight)
+    p /= p.sum()
+    n_chains, per_chain = 64, 1000
+    out = kernels.mcsat_chains(np.random.default_rng(4), np.zeros((n_chains, 2), dtype=np.int8),
+                               np.full(n_chains, per_chain), lit_ptr, lits, occ_ptr, occ,
+                               weight, np.zeros(4, dtype=bool), np.arange(4), np.ones(4), 4,
+                               200, 1, 0, np.full(2, -1, dtype=np.int64),
+                               np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), 1)
+    assert np.all(out[:, 0] == 1.0)
+    chain_means = out.reshape(n_chains, per_chain, 4).mean(axis=1)
+    se = chain_means.std(axis=0, ddof=1) / np.sqrt(n_chains)
+    expected = p @ sat                    # P(a) for clause 1, P(!a v b), P(b)
+    assert np.all(np.abs(chain_means.mean(axis=0)[1:] - expected[1:]) < 6 * se[1:] + 1e-9)
+    assert np.all(se[1:] < 0.01)          # tight enough that the check above means something
+
+
+def test_mcsat_chains_draws_what_chain_by_chain_calls_draw():
+    lnet, wmap = _network(np.random.default_rng(9))
+    net = lnet.network
+    occ_ptr, occ = net.occurrences()
+    args = (net.lit_ptr, net.lits.astype(np.int64), occ_ptr, occ.astype(np.int64),
+            lnet.clause_weights(W_MOMENTS), net.hard, lnet.param, lnet.coef, lnet.n_weights)
+    tail = (np.full(net.n_vars, -1, dtype=np.int64), net.block_ptr,
+            net.block_vars.astype(np.int64), 3)
+    start = np.stack([lnet.train_state.astype(np.int8)] * 3)
+    shares = np.array([5, 0, 7])
+    states = start.copy()
+    together = kernels.mcsat_chains(np.random.default_rng(3), states, shares, *args, 2, 1, 0,
+                                    *tail)
+    rng = np.random.default_rng(3)
+    apart, ends = [], []
+    for k in range(3):
+        s = start[k].copy()
+        if shares[k]:
+            apart.append(kernels.mcsat_counts(rng, s, *args, int(shares[k]), 2, 1, 0, *tail))
+        ends.append(s)
+    assert together.shape == (12, lnet.n_weights)
+    assert np.array_equal(together, np.concatenate(apart))
+    assert np.array_equal(states, np.stack(ends))
+    assert not np.array_equal(states[0], start[0]) or not np.array_equal(states[2], start[2])
