@@ -158,21 +158,43 @@ def run_texture(options: ExperimentOptions, size: TextureSize | None = None) -> 
 
 def _baseline_checks(rows) -> list[str]:
     """Bullets comparing the baseline with the hierarchy on each dataset (thesis: the
-    baseline is less precise)."""
+    baseline is less precise), each followed by why hmlv's set does or does not show it."""
     out = []
     by = {(r[0], r[1].split(",")[0]): r for r in rows}
     for dataset in ("icub", "real"):
         hier, base = by.get((dataset, "hierarchy")), by.get((dataset, "baseline"))
         if hier is None or base is None:
             continue
-        worse = base[8] < hier[8]
+        lower = base[8] < hier[8]
         out.append(f"- {dataset}: baseline precision {fmt(base[8])} against the hierarchy's "
-                   f"{fmt(hier[8])}: " + ("lower, as in the thesis" if worse
+                   f"{fmt(hier[8])}: " + ("lower, as in the thesis" if lower
                                           else "**not lower** (thesis: lower)") + ".")
-    if out:
-        out.append("- Why the sets differ: on the iCub renders the spheres are smooth, "
-                   "face-like texture regions, which texture alone takes for cubes; in a Kinect "
-                   "render the texture operator delimits one region, the cube (the wood-grain "
-                   "table closes no contour), so texture alone finds the cube and nothing "
-                   "else (the thesis's real photographs were more cluttered).")
+        if dataset == "icub" and lower:
+            out.append("  Why: on the iCub renders the spheres are smooth, face-like texture "
+                       "regions, which texture alone takes for cubes; the hierarchy also asks "
+                       "for a cube's corners and lines.")
+        elif dataset == "real" and not lower:
+            out.append(f"  Why: {_REAL_NOT_LOWER}")
     return out
+
+
+#: why the Kinect stand-in cannot show Table 4.8's baseline-versus-hierarchy gap
+_REAL_NOT_LOWER = (
+    "the thesis describes its real images as a Rubik's cube and nothing else (§4.1.1: "
+    "\"images of a Rubik's cube obtained from Microsoft's Kinect Xbox\", made hard by "
+    "non-uniformly coloured faces and \"significant variation in illumination\"; §4.5: \"55 "
+    "images of cubes with different colored faces facing the camera\", 10-11 views each; "
+    "Table A.3 has one class, Cube; Figure 4.9's caption names only the cube's box; §4.1.1 "
+    "lists \"cubes and spheres\" as the categories \"for iCub and Kinect images\" together, "
+    "but §4.5 and Table A.3 treat cubes only).  It names no other object, clutter or "
+    "background, so hmlv's Kinect renders hold exactly that (one cube with jittered "
+    "stickers, uneven light, drifting exposure, on a wood-grain table before a plain wall) "
+    "and no distractors were invented.  In such a render every closed texture region above "
+    "the area threshold is the cube (at times merged with its cast shadow) or a part of "
+    "it, so texture alone finds the cube and nothing else; the hierarchy needs the same "
+    "texture region and a corner L-structure overlapping it, so its extra corner evidence "
+    "has nothing to reject, and where active vision re-extracts texture inside a region of "
+    "interest a part of the cube (a face) can close a region of its own and add a box.  "
+    "The thesis's baseline precision of 0.59 on its photographs implies textured regions "
+    "the thesis does not describe (about 0.7 false detections per cube found); a stand-in "
+    "holding only what the thesis describes cannot reproduce them.")

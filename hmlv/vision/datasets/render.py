@@ -14,6 +14,8 @@
   (``view-00`` .. ``view-10``) from a camera orbiting the cube in steps of 5 degrees
   (azimuth ``-25 + 5k`` degrees plus a per-scene offset), 57 degree field of view
   (the Kinect's).
+  No other object or clutter: the thesis describes its real images as a Rubik's cube
+  alone (§4.1.1, §4.5, Table A.3), so none is added (and truth holds the cube only).
 
 Ground truth: each object's box is the extent of its projected silhouette points
 (cube corners; the sphere's grazing circle; every sticker corner) under the same
