@@ -40,6 +40,20 @@ class InterfaceRule:
         How the cap ranks atoms when :func:`select` is given their quality (in
         [0, 1]): by ``p + tie * quality``, so a better supported part outranks a
         more probable one by less than ``tie``.  0: by probability alone.
+    region_cell : float or None
+        Side in pixels of the square image cells of the per-region cap (see
+        ``max_parts_per_region``); the runner labels each atom by the cell of its
+        box centre (:func:`region_labels`).  ``None``: no per-region cap.
+    max_parts_per_region : int or None
+        With ``region_cell``: besides the ``max_parts`` best atoms of the image, the
+        ``max_parts_per_region`` best atoms of every region are propagated too, so a
+        crowded part of the image cannot take the whole cap from an object elsewhere.
+        At most ``max_parts + n_regions * max_parts_per_region`` atoms per query
+        predicate are then kept.  ``None``: only ``max_parts``.
+    region_min_quality : float
+        The per-region cap adds only atoms whose quality (when :func:`select` is given
+        it) is at least this: a cell's extra parts must be supported by the image.
+        0: any quality.
     """
 
     factor: float = 0.75
@@ -47,6 +61,9 @@ class InterfaceRule:
     scope: str = "predicate"
     max_parts: int | None = None
     tie: float = 0.0
+    region_cell: float | None = None
+    max_parts_per_region: int | None = None
+    region_min_quality: float = 0.0
 
     def __post_init__(self) -> None:
         if self.scope not in ("predicate", "layer"):
@@ -60,6 +77,22 @@ class InterfaceRule:
             raise ConfigError(f"interface factor must be >= 0, not {self.factor}")
         if self.tie < 0:
             raise ConfigError(f"interface tie must be >= 0, not {self.tie}")
+        if self.region_cell is not None and not self.region_cell > 0:
+            raise ConfigError(f"interface region_cell must be > 0, not {self.region_cell}")
+        if self.max_parts_per_region is not None:
+            if self.max_parts_per_region < 1:
+                raise ConfigError(f"interface max_parts_per_region must be >= 1, "
+                                  f"not {self.max_parts_per_region}")
+            if self.region_cell is None:
+                raise ConfigError("interface max_parts_per_region needs region_cell")
+        if not 0.0 <= self.region_min_quality <= 1.0:
+            raise ConfigError(f"interface region_min_quality must lie in [0, 1], "
+                              f"not {self.region_min_quality}")
+
+    @property
+    def per_region(self) -> bool:
+        """Whether the rule caps parts per image region too (``max_parts_per_region`` set)."""
+        return self.max_parts_per_region is not None and self.max_parts is not None
 
     def rank(self, probabilities, quality=None) -> np.ndarray:
         """The cap's ranking score of each atom: ``p + tie * quality`` (``p`` without quality).
@@ -102,7 +135,10 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
     makes ``rule.max_parts`` a cap per region instead of per image: equally
     probable outputs (all corner pairs have one marginal) are otherwise cut in
     grounding order, so the objects grounded first take the whole cap and a later
-    object loses its parts.  ``None``: one region.
+    object loses its parts.  ``None``: one region.  When the rule sets
+    ``max_parts_per_region``, the caps add up instead: an output is kept when it is
+    among the ``max_parts`` best of its group in the whole image or among the
+    ``max_parts_per_region`` best of its group in its region.
 
     ``quality`` (one score in [0, 1] per output, e.g. from
     :mod:`hmlv.vision.routines.quality`) orders the cap by :meth:`InterfaceRule.rank`
@@ -125,6 +161,17 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
         keep[members] = (p[members] >= thresh) & (p[members] >= rule.min_probability)
         if rule.max_parts is None:
             continue
+        if regions is not None and rule.max_parts_per_region is not None:
+            passed = keep & members
+            best = _top(passed, score, rule.max_parts)
+            cells = np.asarray(regions)
+            extra = passed
+            if quality is not None and rule.region_min_quality > 0:
+                extra = passed & (np.asarray(quality) >= rule.region_min_quality)
+            for cell in np.unique(cells[members]):
+                best |= _top(extra & (cells == cell), score, rule.max_parts_per_region)
+            keep[members] = best[members]
+            continue
         cells = np.zeros(p.shape, dtype=np.int64) if regions is None else np.asarray(regions)
         for cell in np.unique(cells[members]):
             kept = np.flatnonzero(keep & members & (cells == cell))
@@ -132,6 +179,15 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
                 order = kept[np.argsort(-score[kept], kind="stable")]
                 keep[order[rule.max_parts:]] = False
     return keep
+
+
+def _top(mask: np.ndarray, score: np.ndarray, n: int) -> np.ndarray:
+    """Boolean mask of the ``n`` best scored entries of ``mask`` (ties in index order)."""
+    kept = np.flatnonzero(mask)
+    out = np.zeros(mask.shape, dtype=bool)
+    order = kept[np.argsort(-score[kept], kind="stable")]
+    out[order[:n]] = True
+    return out
 
 
 def region_labels(boxes, cell: float) -> np.ndarray:

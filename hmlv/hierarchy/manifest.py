@@ -186,7 +186,8 @@ def _need(obj: dict, key: str, typ, where: str, path: Path, text: str):
 _KEYS = {
     "manifest": {"format", "name", "description", "preset", "interface", "soft_evidence",
                  "decision", "kinds", "layers", "objects"},
-    "interface": {"factor", "min_probability", "scope", "max_parts", "tie"},
+    "interface": {"factor", "min_probability", "scope", "max_parts", "tie", "region_cell",
+                  "max_parts_per_region", "region_min_quality"},
     "soft_evidence": {"weight_bound"},
     "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality",
                  "inside_any_label"},
@@ -214,12 +215,19 @@ def _rule(entry: dict, base: InterfaceRule, path: Path, text: str) -> InterfaceR
     _check_keys(entry, "interface", path, text)
     try:
         max_parts = entry.get("max_parts", base.max_parts)
+        cell = entry.get("region_cell", base.region_cell)
+        per_region = entry.get("max_parts_per_region", base.max_parts_per_region)
         return InterfaceRule(factor=float(entry.get("factor", base.factor)),
                              min_probability=float(entry.get("min_probability",
                                                              base.min_probability)),
                              scope=str(entry.get("scope", base.scope)),
                              max_parts=None if max_parts is None else int(max_parts),
-                             tie=float(entry.get("tie", base.tie)))
+                             tie=float(entry.get("tie", base.tie)),
+                             region_cell=None if cell is None else float(cell),
+                             max_parts_per_region=None if per_region is None
+                             else int(per_region),
+                             region_min_quality=float(entry.get("region_min_quality",
+                                                                base.region_min_quality)))
     except (TypeError, ValueError) as error:
         message = getattr(error, "message", str(error))
         raise ModelError(f"bad interface entry: {message}", _span(path, text, "interface")

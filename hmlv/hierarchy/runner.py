@@ -22,7 +22,7 @@ import numpy as np
 from hmlv.errors import ConfigError
 from hmlv.hierarchy.decision import Detection
 from hmlv.hierarchy.engine import solve
-from hmlv.hierarchy.interface import select
+from hmlv.hierarchy.interface import region_labels, select
 from hmlv.hierarchy.layerfiles import write_layer_files
 from hmlv.hierarchy.layermodel import LoadedModel
 from hmlv.hierarchy.parts import Part, UnionGeometry, bbox_of, compose_geometry
@@ -129,7 +129,8 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
         outputs = {o.predicate: o for o in spec.outputs}
         quality = atom_quality(problem, parts_by_kind, tolerances)
         rule = spec.interface or manifest.interface
-        keep = select(probs, rule, groups, quality=quality)
+        regions = atom_regions(problem, atoms, rule.region_cell) if rule.per_region else None
+        keep = select(probs, rule, groups, regions=regions, quality=quality)
         score = rule.rank(probs, quality)
         kept_names = []
         # best ranked first, so that a duplicate keeps the best atom's probability
@@ -209,6 +210,29 @@ def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], to
         out.append(np.clip(np.asarray(score.func([as_array(c) for c in columns], ctx,
                                                  tolerances), dtype=np.float64), 0.0, 1.0))
     return np.concatenate(out) if out else np.zeros(0)
+
+
+def atom_regions(problem: LayerProblem, atoms: list[tuple[str, tuple]], cell: float
+                 ) -> np.ndarray:
+    """Region label of every candidate atom: the ``cell``-pixel grid cell of its box centre.
+
+    An atom's box is the bounding box of its arguments' boxes (each part's box is
+    computed once).
+    """
+    boxes: dict[str, np.ndarray] = {}
+
+    def corners(name: str) -> np.ndarray:
+        if name not in boxes:
+            x, y, w, h = bbox_of(problem.parts[name].geometry)
+            boxes[name] = np.array([x, y, x + w, y + h])
+        return boxes[name]
+
+    out = np.zeros((len(atoms), 4))
+    for i, (_, args) in enumerate(atoms):
+        c = np.array([corners(a) for a in args]).reshape(-1, 4)
+        lo, hi = c[:, :2].min(axis=0), c[:, 2:].max(axis=0)
+        out[i] = (lo[0], lo[1], hi[0] - lo[0], hi[1] - lo[1])
+    return region_labels(out, cell)
 
 
 def _text(pred: str, args) -> str:

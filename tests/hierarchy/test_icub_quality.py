@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -184,7 +185,10 @@ def test_a_decision_flag_that_is_no_boolean_fails_with_its_line(tmp_path):
 
 
 @pytest.mark.parametrize("where, key", [("interface", "max_part"), ("decision", "min_qualty"),
-                                        ("top", "interfaces")])
+                                        ("top", "interfaces"),
+                                        ("interface", "max_parts_per_regoin"),
+                                        ("interface", "region_size"),
+                                        ("interface", "region_min_qualty")])
 def test_misspelt_manifest_key_fails_with_its_line(tmp_path, where, key):
     model = _copy(tmp_path)
 
@@ -219,10 +223,12 @@ def test_runner_cap_keeps_the_best_supported_corner_pairs():
     from hmlv.hierarchy.runner import atom_quality, primitive_parts
 
     model = load_model("icub")
+    # the global cap alone (the per-region cap is tested below)
+    rule = replace(model.manifest.interface, region_cell=None, max_parts_per_region=None)
+    model = replace(model, manifest=replace(model.manifest, interface=rule))
     result = detect(str(path), model)
     problem = result.passes[-1].problems[0]
     report = result.passes[-1].layers[0]
-    rule = model.manifest.interface
     pairs = problem.candidates["cornerpair"]
     assert len(pairs) > rule.max_parts
     quality = atom_quality(problem, primitive_parts(model, result.layer0), _tolerances())
@@ -252,3 +258,91 @@ def _tolerances():
 
     return load_preset("icub").tolerances
 
+
+
+def test_manifest_reads_the_per_region_cap(tmp_path):
+    rule = load_manifest("icub").interface
+    assert rule.per_region and rule.region_cell > 0 and rule.max_parts_per_region >= 1
+    assert not load_manifest("synthetic").interface.per_region
+    model = _copy(tmp_path)
+
+    def change(data):
+        data["interface"]["max_parts_per_region"] = 7
+        data["interface"]["region_cell"] = 90
+        data["interface"]["region_min_quality"] = 0.35
+        data["layers"][1]["interface"] = {"max_parts_per_region": 3}
+
+    _edit(model, change)
+    manifest = load_manifest(model)
+    assert (manifest.interface.region_cell, manifest.interface.max_parts_per_region) == (90.0, 7)
+    own = manifest.layers[1].interface
+    assert (own.region_cell, own.max_parts_per_region, own.max_parts) == (
+        90.0, 3, manifest.interface.max_parts)
+    assert manifest.interface.region_min_quality == own.region_min_quality == 0.35
+
+    def bad(data):
+        data["interface"]["max_parts_per_region"] = 0
+
+    _edit(model, bad)
+    with pytest.raises(ModelError, match="max_parts_per_region must be >= 1") as info:
+        load_manifest(model)
+    assert info.value.span is not None and "interface" in info.value.span.source_line
+
+
+@pytest.mark.parametrize("floor", ["manifest", 0.0])
+def test_runner_per_region_cap_keeps_each_regions_best_corner_pairs(floor):
+    """Bundled view, pass after active vision: besides the image's max_parts best corner
+    pairs, every grid cell's max_parts_per_region best of at least region_min_quality are
+    propagated, and no other (with the manifest's quality floor and without one)."""
+    path = REPO / "examples" / "icub" / "icub_0000_front.png"
+    if not path.is_file():
+        pytest.skip(f"{path} is absent")
+    from hmlv.hierarchy.api import detect
+    from hmlv.hierarchy.parts import bbox_of
+    from hmlv.hierarchy.runner import atom_quality, atom_regions, primitive_parts
+
+    model = load_model("icub")
+    rule = model.manifest.interface
+    assert rule.per_region and rule.region_min_quality > 0
+    if floor != "manifest":
+        # a tighter global cap and no floor: the cells' extras must show
+        rule = replace(rule, max_parts=40, region_min_quality=floor)
+        model = replace(model, manifest=replace(model.manifest, interface=rule))
+    result = detect(str(path), model)
+    problem = result.passes[-1].problems[0]
+    report = result.passes[-1].layers[0]
+    atoms = [(pred, args) for pred, tuples in problem.candidates.items() for args in tuples]
+    pairs = np.array([pred == "cornerpair" for pred, _ in atoms])
+    quality = atom_quality(problem, primitive_parts(model, result.layer0), _tolerances())[pairs]
+    names = [f"{pred}({','.join(a)})" for pred, a in atoms if pred == "cornerpair"]
+    p = np.array([report.marginals[n] for n in names])
+    kept = np.array([n in set(report.kept) for n in names])
+    score = rule.rank(p, quality)
+    passed = p >= rule.min_probability
+    # region of a pair: grid cell of the centre of its two corners' joint box, by hand
+    cells = []
+    pair_atoms = [x for x in atoms if x[0] == "cornerpair"]
+    for _, (a, b) in pair_atoms:
+        ax, ay, aw, ah = bbox_of(problem.parts[a].geometry)
+        bx, by, bw, bh = bbox_of(problem.parts[b].geometry)
+        x0, y0 = min(ax, bx), min(ay, by)
+        x1, y1 = max(ax + aw, bx + bw), max(ay + ah, by + bh)
+        cells.append((int((y0 + y1) / 2 // rule.region_cell),
+                      int((x0 + x1) / 2 // rule.region_cell)))
+    _, labels = np.unique(np.array(cells), axis=0, return_inverse=True)
+    labels = labels.reshape(-1)
+    assert np.array_equal(atom_regions(problem, pair_atoms, rule.region_cell), labels)
+
+    def best(mask, n):
+        idx = np.flatnonzero(mask)
+        return set(idx[np.argsort(-score[idx], kind="stable")[:n]].tolist())
+
+    expected = best(passed, rule.max_parts)
+    supported = passed & (quality >= rule.region_min_quality)
+    for cell in np.unique(labels):
+        expected |= best(supported & (labels == cell), rule.max_parts_per_region)
+    assert set(np.flatnonzero(kept).tolist()) == expected
+    if floor == 0.0:
+        # the per-region cap propagates pairs the global cap alone drops
+        assert kept.sum() > rule.max_parts
+    assert kept.sum() <= rule.max_parts + len(np.unique(labels)) * rule.max_parts_per_region
