@@ -115,6 +115,17 @@ def _broken_by(v, state, ntrue, occ_ptr, occ, selected):
 
 
 @numba.njit(cache=True, inline="always")
+def _flip_pair_or_undo(a, b, state, ntrue, occ_ptr, occ, selected):
+    """Flip atoms ``a`` and ``b`` together; flip both back if that breaks a selected clause."""
+    _apply(a, state, ntrue, occ_ptr, occ)
+    _apply(b, state, ntrue, occ_ptr, occ)
+    if (_broken_by(a, state, ntrue, occ_ptr, occ, selected)
+            or _broken_by(b, state, ntrue, occ_ptr, occ, selected)):
+        _apply(b, state, ntrue, occ_ptr, occ)
+        _apply(a, state, ntrue, occ_ptr, occ)
+
+
+@numba.njit(cache=True, inline="always")
 def _flip_keeps(v, state, ntrue, occ_ptr, occ, selected):
     """Whether flipping ``v`` keeps every kept clause as kept, without flipping it.
 
@@ -235,12 +246,7 @@ def _mcsat_chain(rng, state, out, row0, n_samples, n_burn, sweeps, walk_steps, p
                     t = block_vars[j]
             if t < 0:
                 continue
-            _apply(t, state, ntrue, occ_ptr, occ)
-            _apply(v, state, ntrue, occ_ptr, occ)
-            if (_broken_by(t, state, ntrue, occ_ptr, occ, selected)
-                    or _broken_by(v, state, ntrue, occ_ptr, occ, selected)):
-                _apply(v, state, ntrue, occ_ptr, occ)
-                _apply(t, state, ntrue, occ_ptr, occ)
+            _flip_pair_or_undo(t, v, state, ntrue, occ_ptr, occ, selected)
         if n_multi > 0:
             for _ in range(pair_moves):
                 # one uniform picks the clause, its fraction the two literals: a choice
@@ -265,12 +271,7 @@ def _mcsat_chain(rng, state, out, row0, n_samples, n_burn, sweeps, walk_steps, p
                         and _pair_may_keep(v, u, state, ntrue, lit_ptr, lits, occ_ptr, occ,
                                            selected)):
                     continue
-                _apply(u, state, ntrue, occ_ptr, occ)
-                _apply(v, state, ntrue, occ_ptr, occ)
-                if (_broken_by(u, state, ntrue, occ_ptr, occ, selected)
-                        or _broken_by(v, state, ntrue, occ_ptr, occ, selected)):
-                    _apply(v, state, ntrue, occ_ptr, occ)
-                    _apply(u, state, ntrue, occ_ptr, occ)
+                _flip_pair_or_undo(u, v, state, ntrue, occ_ptr, occ, selected)
         if step >= n_burn:
             row = row0 + step - n_burn
             for c in range(n_clauses):

@@ -6,6 +6,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from compile_compare import assert_same_compilation
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -149,14 +150,7 @@ def _compile(monkeypatch, text, general):
 def test_scanned_compile_equals_atom_by_atom(monkeypatch, text):
     fast = _compile(monkeypatch, text, general=False)
     slow = _compile(monkeypatch, text, general=True)
-    assert ({k: v.constants for k, v in fast.model.types.items()}
-            == {k: v.constants for k, v in slow.model.types.items()})
-    a, b = fast.evidence.by_predicate, slow.evidence.by_predicate
-    assert list(a) == list(b)
-    for name in a:
-        for field in ("true", "false", "unknown"):
-            got, want = getattr(a[name], field), getattr(b[name], field)
-            assert got.dtype == want.dtype and np.array_equal(got, want), (name, field)
+    assert_same_compilation(fast, slow)
 
 
 @pytest.mark.parametrize("text", ["isLine(L1)\nisLine(L1)\n", "isLine(L1)\nisLine(L1, L2)\n",

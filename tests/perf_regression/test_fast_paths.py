@@ -6,8 +6,8 @@ import subprocess
 import sys
 import textwrap
 
-import numpy as np
 import pytest
+from compile_compare import assert_same_compilation
 
 from hmlv.errors import HmlvError
 from hmlv.ground import compile as compiling
@@ -70,15 +70,7 @@ def _compile(monkeypatch, text, general):
 def test_column_compile_equals_atom_by_atom(monkeypatch, text):
     fast = _compile(monkeypatch, text, general=False)
     slow = _compile(monkeypatch, text, general=True)
-    assert ({k: v.constants for k, v in fast.model.types.items()}
-            == {k: v.constants for k, v in slow.model.types.items()})
-    a, b = fast.evidence.by_predicate, slow.evidence.by_predicate
-    assert list(a) == list(b)
-    for name in a:
-        for field in ("true", "false", "unknown"):
-            got, want = getattr(a[name], field), getattr(b[name], field)
-            assert got.dtype == want.dtype and got.shape == want.shape
-            assert np.array_equal(got, want), (name, field)
+    assert_same_compilation(fast, slow)
 
 
 def test_new_constants_in_order_of_first_appearance(monkeypatch):
