@@ -166,9 +166,13 @@ def _baseline_checks(rows) -> list[str]:
         if hier is None or base is None:
             continue
         lower = base[8] < hier[8]
+        thesis_base = TABLE_4_8[(dataset, base[1])][0]
+        thesis_hier = TABLE_4_8[(dataset, hier[1])][0]
+        thesis = (f"thesis {fmt(thesis_base)} against {fmt(thesis_hier)}: "
+                  + ("lower" if thesis_base < thesis_hier else "not lower"))
+        verdict = "lower" if lower else "**not lower**"
         out.append(f"- {dataset}: baseline precision {fmt(base[8])} against the hierarchy's "
-                   f"{fmt(hier[8])}: " + ("lower, as in the thesis" if lower
-                                          else "**not lower** (thesis: lower)") + ".")
+                   f"{fmt(hier[8])}: {verdict} ({thesis}).")
         if dataset == "icub" and lower:
             out.append("  Why: on the iCub renders the spheres are smooth, face-like texture "
                        "regions, which texture alone takes for cubes; the hierarchy also asks "

@@ -57,17 +57,18 @@ def test_baseline_checks_explain_only_the_outcome_they_saw():
             _row("real", "hierarchy, texture + shape", 0.95),
             _row("real", "baseline, texture only", 0.95)]
     lines = _baseline_checks(rows)
+    # each verdict is set beside the thesis's own pair (iCub: 1.00 against 0.98, not lower)
     assert lines[0] == ("- icub: baseline precision 0.16 against the hierarchy's 1.00: "
-                        "lower, as in the thesis.")
+                        "lower (thesis 1.00 against 0.98: not lower).")
     assert "spheres" in lines[1]
     # equal precision is not lower: flagged, and explained from the thesis's description
     assert lines[2] == ("- real: baseline precision 0.95 against the hierarchy's 0.95: "
-                        "**not lower** (thesis: lower).")
+                        "**not lower** (thesis 0.59 against 0.85: lower).")
     assert "Rubik's cube and nothing else" in lines[3] and "Table A.3" in lines[3]
     assert len(lines) == 4
     rows[3] = _row("real", "baseline, texture only", 0.59)
     lines = _baseline_checks(rows)
-    assert lines[-1].endswith("lower, as in the thesis.") and len(lines) == 3
+    assert lines[-1].endswith(": lower (thesis 0.59 against 0.85: lower).") and len(lines) == 3
 
 
 @pytest.mark.skipif(shutil.which("povray") is None, reason="povray is not installed")
