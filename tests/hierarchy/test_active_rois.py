@@ -61,9 +61,12 @@ def test_regions_are_bounded_in_number_and_area(model):
     lone = [_line(f"L{k}", (30.0 + 60 * k, 30.0 + 40 * (k % 2) * 5), (30.0 + 60 * k,
                                                                       70.0 + 40 * (k % 2) * 5))
             for k in range(10)]
+    every = plan_rois([], lone, [], Priors(), SIZE, manifest, reach,
+                      RoiOptions(primitives=True, max_rois=50, max_area=1.0))
+    assert len(every) == 10  # the lines' regions do not overlap: none is merged away
     few = plan_rois([], lone, [], Priors(), SIZE, manifest, reach,
                     RoiOptions(primitives=True, max_rois=2, max_area=1.0))
-    assert 1 <= len(few) <= 2
+    assert len(few) == 2 and set(few) <= set(every)  # the cap binds and keeps whole regions
     small = plan_rois([], lone, [], Priors(), SIZE, manifest, reach,
                       RoiOptions(primitives=True, max_rois=50, max_area=0.1))
     covered = np.zeros((SIZE[1], SIZE[0]), bool)
