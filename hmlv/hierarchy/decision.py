@@ -75,16 +75,16 @@ class Detection:
     #: how well the image supports its parts, in [0, 1] (see
     #: :mod:`hmlv.vision.routines.quality`); 1 when the model grades no part
     quality: float = 1.0
-    #: the score the final MAP orders by (``None``: the probability); the runner sets
-    #: ``probability + tie * quality`` when the model's decision has a ``tie``
-    rank: float | None = None
     #: the decision settings of the model that produced it (``None``: the defaults)
     rule: DecisionRule | None = field(default=None, compare=False, repr=False)
 
     @property
     def score(self) -> float:
-        """The final MAP's ordering score (:attr:`rank`, else the probability)."""
-        return self.probability if self.rank is None else self.rank
+        """The final MAP's ordering score: ``probability + tie * quality`` with the
+        :attr:`rule`'s ``tie`` (the probability when there is no rule or no tie)."""
+        if self.rule is None or not self.rule.tie:
+            return self.probability
+        return self.probability + self.rule.tie * self.quality
 
     def to_json(self) -> dict:
         """The detection in the ``hmlv detect`` JSON schema."""

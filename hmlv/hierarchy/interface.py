@@ -161,7 +161,7 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
         keep[members] = (p[members] >= thresh) & (p[members] >= rule.min_probability)
         if rule.max_parts is None:
             continue
-        if regions is not None and rule.max_parts_per_region is not None:
+        if regions is not None and rule.per_region:
             passed = keep & members
             best = _top(passed, score, rule.max_parts)
             cells = np.asarray(regions)
@@ -174,10 +174,8 @@ def select(probabilities: np.ndarray, rule: InterfaceRule, groups: np.ndarray | 
             continue
         cells = np.zeros(p.shape, dtype=np.int64) if regions is None else np.asarray(regions)
         for cell in np.unique(cells[members]):
-            kept = np.flatnonzero(keep & members & (cells == cell))
-            if len(kept) > rule.max_parts:
-                order = kept[np.argsort(-score[kept], kind="stable")]
-                keep[order[rule.max_parts:]] = False
+            in_cell = keep & members & (cells == cell)
+            keep[in_cell] = _top(in_cell, score, rule.max_parts)[in_cell]
     return keep
 
 

@@ -157,10 +157,8 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
             obj = manifest.object_of(pred)
             if obj is not None:
                 box = bbox_of(UnionGeometry(tuple(c.geometry for c in children)))
-                decision = manifest.decision
-                rank = float(p) + decision.tie * q if decision.tie else None
                 candidates.append(Detection(obj.label, box, float(p), tuple(args), prims,
-                                            _text(pred, args), q, rank, decision))
+                                            _text(pred, args), q, manifest.decision))
         t3 = time.perf_counter()
         reports.append(LayerReport(spec.name, sum(len(v) for v in problem.constants.values()),
                                    problem.n_candidates, marginals, tuple(kept_names),

@@ -75,8 +75,7 @@ def iou_of(a: Detection, b: Detection) -> float:
 
 
 def _graded(box, prims, parts, p, q, rule):
-    return Detection("cube", box, p, tuple(parts), frozenset(prims), quality=q,
-                     rank=p + rule.tie * q, rule=rule)
+    return Detection("cube", box, p, tuple(parts), frozenset(prims), quality=q, rule=rule)
 
 
 RULE = DecisionRule(tie=0.2, inside=0.6, min_quality=0.5)
@@ -125,7 +124,7 @@ def test_ties_go_to_the_better_supported_reading_and_weak_ones_are_dropped():
 def test_a_cube_read_on_a_sphere_loses_to_the_sphere_only_with_inside_any_label():
     rule = DecisionRule(tie=0.2, inside=0.6, min_quality=0.5, inside_any_label=True)
     sphere = Detection("sphere", (361, 145, 73, 73), 0.615, ("S1",), frozenset(["S1"]),
-                       quality=1.0, rank=0.615 + 0.2, rule=rule)
+                       quality=1.0, rule=rule)
     # a cube reading on the sphere's shading: IoU 0.45, 41 / 47 of its height and all
     # of its width inside the sphere's box (fraction 0.87), ranked 0.646 + 0.2 * 0.586
     shading = _graded((370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.586, rule)
@@ -135,7 +134,7 @@ def test_a_cube_read_on_a_sphere_loses_to_the_sphere_only_with_inside_any_label(
     assert sorted(d.label for d in final_map([shading, _graded(
         (370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.586, RULE),
         Detection("sphere", (361, 145, 73, 73), 0.615, ("S1",), frozenset(["S1"]),
-                  quality=1.0, rank=0.815, rule=RULE)])) == ["cube", "sphere"]
+                  quality=1.0, rule=RULE)])) == ["cube", "sphere"]
     # a well supported cube ranks above the sphere (0.646 + 0.2 * 0.9 > 0.815) and wins
     solid = _graded((370, 177, 61, 47), "abcdefgh", ["SC8", "LS20"], 0.646, 0.9, rule)
     assert [d.label for d in final_map([sphere, solid])] == ["cube"]
