@@ -5,7 +5,11 @@ Renders new data sets (never the bundled examples) with ``hmlv render`` and runs
 
 * ``--set icub`` (``--scenes`` scenes x front / left / right, model ``icub``): precision
   and recall per view for cube and sphere (thesis Table 4.5), and per-object accuracy,
-  an object counting when any of its three views detects it (thesis Table 4.6);
+  an object counting when any of its three views detects it (thesis Table 4.6).  The
+  default 108 scenes hold about 108 objects of each class (a scene has 1-3 objects, each
+  a cube or a sphere with equal odds), the size of the thesis's test set ("108 objects
+  per class, with each object having three views"); on 20 scenes (~20 cubes a view) one
+  cube moves a view's figure by 0.05;
 * ``--set kinect`` (``--kinect-scenes`` scenes x 11 views, model ``real``): cube P / R.
 
 A detection is a true positive when it has the label of a not yet matched truth object
@@ -14,7 +18,7 @@ image.  Needs povray.
 
 Usage::
 
-    python benchmarks/bench_detect_render.py [--scenes 20] [--kinect-scenes 3]
+    python benchmarks/bench_detect_render.py [--scenes 108] [--kinect-scenes 3]
         [--seed 9001] [--keep DIR] [--images DIR] [--set icub|kinect|all]
 
 ``--keep DIR`` renders into ``DIR/icub`` and ``DIR/kinect`` (each only when its
@@ -120,7 +124,8 @@ def per_object_accuracy(runs, labels) -> list[str]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenes", type=int, default=20, help="iCub scenes (3 views each)")
+    parser.add_argument("--scenes", type=int, default=108,
+                        help="iCub scenes (3 views each; 108 ~ the thesis's 108 objects per class)")
     parser.add_argument("--kinect-scenes", type=int, default=3, help="Kinect scenes (11 views)")
     parser.add_argument("--seed", type=int, default=9001)
     parser.add_argument("--keep", help="render into (or reuse) this directory and keep it")

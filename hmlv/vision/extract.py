@@ -33,7 +33,13 @@ from hmlv.vision.operators.circle_refine import refine_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
 from hmlv.vision.operators.colour_edges import canny_lab
-from hmlv.vision.operators.corners import eigen_corners, score_contours, select_corners
+from hmlv.vision.operators.corners import (
+    add_junctions,
+    eigen_corners,
+    line_junctions,
+    score_contours,
+    select_corners,
+)
 from hmlv.vision.operators.edges import canny, canny_colour, despeckle
 from hmlv.vision.operators.ellipses import (
     centreline_groups,
@@ -56,7 +62,7 @@ from hmlv.vision.operators.lines import (
     split_at_junctions,
     straight_segments,
 )
-from hmlv.vision.operators.polylines import drop_contained, polygon_segments
+from hmlv.vision.operators.polylines import drop_contained, joined_segments, polygon_segments
 from hmlv.vision.operators.texture import texture_regions
 from hmlv.vision.presets import Preset
 
@@ -219,6 +225,10 @@ def extract_layer0(
     )
     if pl.enabled:
         segs = drop_contained(segs, distance_px=lm.distance_px * zoom)
+        if pl.join_angle_deg > 0:
+            segs = joined_segments(segs, angle_deg=pl.join_angle_deg,
+                                   distance_px=pl.join_distance_px * zoom,
+                                   gap_px=pl.join_gap_px * zoom)
     else:
         # (polygon sides are already fitted to the thin chains and end at the corners)
         segs = straight_segments(
@@ -349,6 +359,9 @@ def extract_layer0(
             min_contour_area=cp.min_contour_area * zoom * zoom,
         )
         corners = select_corners(found, scores, max_score=cp.max_score * zoom * zoom)
+        if cp.junction_px > 0:
+            corners = add_junctions(corners, line_junctions(segs, reach_px=cp.junction_px * zoom),
+                                    cp.min_distance * zoom)
 
     textures = []
     tp = p.texture

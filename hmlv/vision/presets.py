@@ -129,6 +129,10 @@ class PolygonLineParams:
     Douglas-Peucker with tolerance ``epsilon_px``; sides of at least ``min_length`` whose
     points lie within ``max_rms_px`` (RMS) of their line and bow by at most
     ``max_sagitta_px`` are kept; duplicates are merged with ``line_merge``'s tolerances.
+    With ``join_angle_deg`` > 0, two sides that continue each other end to end (ends
+    within ``join_gap_px``, directions within ``join_angle_deg``, far ends within
+    ``join_distance_px`` of the other's line) also give their union
+    (:func:`hmlv.vision.operators.polylines.joined_segments`).
     """
 
     enabled: bool = False
@@ -136,6 +140,9 @@ class PolygonLineParams:
     min_length: float = 15.0
     max_rms_px: float = 1.0
     max_sagitta_px: float = 0.7
+    join_angle_deg: float = 0.0
+    join_gap_px: float = 3.0
+    join_distance_px: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -242,7 +249,10 @@ class CornerParams:
     within that many pixels of a Canny edge (fine texture away from every outline, as a
     rendered table's, then cannot crowd out the objects' corners).  ``colour``: corners of
     each RGB channel of the smoothed image, pooled (a vertex between colours of equal
-    grey level has no grey-level corner).
+    grey level has no grey-level corner).  ``junction_px`` > 0: where two line segments
+    end together (ends within that many pixels, directions 20 degrees or more apart) is
+    a corner too, and replaces the detected corners within ``min_distance`` of it
+    (:func:`hmlv.vision.operators.corners.line_junctions`).
     """
 
     enabled: bool = False
@@ -256,6 +266,7 @@ class CornerParams:
     max_score: float = 1.0e6
     edge_mask_px: int = 0
     colour: bool = False
+    junction_px: float = 0.0
 
 
 @dataclass(frozen=True)

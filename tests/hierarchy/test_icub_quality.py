@@ -20,6 +20,7 @@ from hmlv.hierarchy.interface import InterfaceRule, select
 from hmlv.hierarchy.layermodel import load_model
 from hmlv.hierarchy.manifest import default_model_dir, load_manifest
 from hmlv.vision.routines.quality import (
+    box_aspect,
     box_edges,
     box_quality,
     corner_pair_quality,
@@ -110,9 +111,13 @@ def test_box_quality_is_the_supported_share_of_the_nine_edges():
     assert face_angle_deviation(kite)[0] < 45
     ell_k = kite.reshape(4, 2)[:3].ravel()[None, :] + np.array([[15.0, -10] * 3])
     assert box_quality([kite, ell_k], _wireframe(kite, ell_k), TOL).tolist() == [0.0]
-    # ... and only the face ratio makes it so
-    loose = Tolerances(support_px=3.0, support_deg=10.0, meet_px=10.0, box_face_ratio_min=0.0)
+    # ... and only the face ratio makes it so (its box, 115 x 50 px, is also too wide)
+    loose = Tolerances(support_px=3.0, support_deg=10.0, meet_px=10.0, box_face_ratio_min=0.0,
+                       box_aspect_max=2.5)
+    assert box_aspect(kite, ell_k)[0] == pytest.approx(115 / 50)
     assert box_quality([kite, ell_k], _wireframe(kite, ell_k), loose).tolist() == [1.0]
+    assert box_quality([kite, ell_k], _wireframe(kite, ell_k),
+                       replace(loose, box_aspect_max=2.2)).tolist() == [0.0]
     # a dart: opposite sides alike enough (ratio 0.67) but a corner 72 degrees off square
     dart = np.array([[100.0, 100, 150, 90, 200, 140, 140, 125]])
     assert face_angle_deviation(dart)[0] > 45
@@ -121,6 +126,32 @@ def test_box_quality_is_the_supported_share_of_the_nine_edges():
     assert box_quality([dart, ell_d], _wireframe(dart, ell_d), TOL).tolist() == [0.0]
     wide = Tolerances(support_px=3.0, support_deg=10.0, meet_px=10.0, box_face_angle_deg=90.0)
     assert box_quality([dart, ell_d], _wireframe(dart, ell_d), wide)[0] > 0.5
+
+
+def test_box_aspect_rejects_readings_no_view_of_a_cube_has():
+    # the unit cube's silhouette, orthographic, over many views: never more than
+    # sqrt(2) times as wide as high (reached looking along a face diagonal), the bound
+    # box_aspect_max leaves a third above for perspective
+    rng = np.random.default_rng(5)
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    worst = 0.0
+    for _ in range(2000):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        xy = corners @ q[:, :2]
+        w, h = np.ptp(xy, axis=0)
+        worst = max(worst, w / h, h / w)
+    assert 1.3 < worst <= np.sqrt(2) + 1e-9
+    face_diagonal = np.array([[1, 1, 0], [0, 0, np.sqrt(2)]]) / np.sqrt(2)
+    w, h = np.ptp(corners @ face_diagonal.T, axis=0)
+    assert w / h == pytest.approx(np.sqrt(2))
+    assert TOL.box_aspect_max == pytest.approx(1.9)
+    # a cube read on a tall thin strip (a side face and its shadow): 30 x 80 px
+    square = np.array([[100.0, 100, 120, 100, 120, 170, 100, 170]])
+    ell = np.array([[110.0, 92, 130, 92, 130, 162]])
+    assert box_aspect(square, ell)[0] == pytest.approx(78 / 30)
+    lines = _wireframe(square, ell)
+    assert box_quality([square, ell], lines, TOL).tolist() == [0.0]
+    assert box_quality([square, ell], lines, replace(TOL, box_aspect_max=3.0))[0] == 1.0
 
 
 def test_quality_names_are_checked():
@@ -306,7 +337,7 @@ def test_runner_per_region_cap_keeps_each_regions_best_corner_pairs(floor):
     assert rule.per_region and rule.region_min_quality > 0
     if floor != "manifest":
         # a tighter global cap and no floor: the cells' extras must show
-        rule = replace(rule, max_parts=40, region_min_quality=floor)
+        rule = replace(rule, max_parts=15, region_min_quality=floor)
         model = replace(model, manifest=replace(model.manifest, interface=rule))
     result = detect(str(path), model)
     problem = result.passes[-1].problems[0]

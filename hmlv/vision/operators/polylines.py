@@ -16,7 +16,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["polygon_segments", "drop_contained"]
+__all__ = ["polygon_segments", "drop_contained", "joined_segments"]
 
 
 def polygon_segments(
@@ -142,6 +142,63 @@ def drop_contained(segments: np.ndarray, *, distance_px: float = 2.0) -> np.ndar
         d1 = _point_distances(segs[i, 2:], others)
         keep[i] = not np.any((d0 <= distance_px) & (d1 <= distance_px))
     return segs[keep]
+
+
+def joined_segments(segments: np.ndarray, *, angle_deg: float, distance_px: float,
+                    gap_px: float) -> np.ndarray:
+    """Segments with, added, the union of every two that continue each other end to end.
+
+    A polygon side breaks where the edge chain kinks by a pixel or two (a face edge
+    meeting a shadow, a corner of another object touching it); the two pieces differ in
+    direction by more than the duplicate merge allows.  Two segments continue each other
+    when an end of one lies within ``gap_px`` of an end of the other, their directions
+    differ by at most ``angle_deg`` and each far end lies within ``distance_px`` of the
+    line through the other segment.  The pieces are kept; each such pair adds the
+    segment between its two far ends.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    angle_deg, distance_px, gap_px : float
+        The continuation tolerances.
+
+    Returns
+    -------
+    ndarray
+        ``float64[n + k, 4]``: the input rows, then the ``k`` unions.
+
+    Examples
+    --------
+    >>> segs = np.array([[0.0, 0, 40, 0], [41.0, 0.5, 80, 3.0], [0.0, 5, 0, 40]])
+    >>> joined_segments(segs, angle_deg=6, distance_px=3, gap_px=3)[3:].tolist()
+    [[0.0, 0.0, 80.0, 3.0]]
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    n = len(segs)
+    if n < 2:
+        return segs
+    ends = segs.reshape(n, 2, 2)
+    d = segs[:, 2:] - segs[:, :2]
+    length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+    u = d / length[:, None]
+    normal = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    cos_min = np.cos(np.radians(angle_deg))
+    unions = []
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            if abs(float(u[i] @ u[j])) < cos_min:
+                continue
+            gaps = np.hypot(*(ends[i][:, None, :] - ends[j][None, :, :]).transpose(2, 0, 1))
+            a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+            if gaps[a, b] > gap_px:
+                continue
+            far_i, far_j = ends[i][1 - a], ends[j][1 - b]
+            off_j = abs(float((far_j - ends[i][0]) @ normal[i]))
+            off_i = abs(float((far_i - ends[j][0]) @ normal[j]))
+            if max(off_i, off_j) <= distance_px:
+                unions.append(np.concatenate([far_i, far_j]))
+    return np.vstack([segs, *unions]) if unions else segs
 
 
 def _point_distances(p: np.ndarray, segs: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ from hmlv.vision.routines.tolerances import Tolerances
 
 __all__ = ["Quality", "QUALITIES", "get_quality", "junction_score", "edge_support",
            "corner_pair_quality", "box_edges", "hidden_corner_depth", "face_side_ratio",
-           "face_angle_deviation",
+           "face_angle_deviation", "box_aspect",
            "box_quality"]
 
 
@@ -227,7 +227,8 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
     :func:`face_angle_deviation`),
     or the L best matched to the square's corners is shifted by less than
     ``translate_min_rel`` times the mean side (the L is the face's own corners, a flat
-    reading).
+    reading), or the box of its seven corners is more than ``box_aspect_max`` times as
+    wide as high or as high as wide (:func:`box_aspect`; no view of a cube is).
 
     A real cube shows most of its nine outline and face edges as segments; a reading
     that combines a square and an L of two different objects, or of one object and the
@@ -245,8 +246,28 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
     consistent = ((hidden_corner_depth(args[0], args[1]) >= -tol.meet_px)
                   & (face_side_ratio(args[0]) >= tol.box_face_ratio_min)
                   & (face_angle_deviation(args[0]) <= tol.box_face_angle_deg)
-                  & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side))
+                  & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side)
+                  & (box_aspect(args[0], args[1]) <= tol.box_aspect_max))
     return support.mean(axis=1) * consistent
+
+
+def box_aspect(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
+    """``max(w / h, h / w)`` of the box around a reading's square corners and L points.
+
+    Examples
+    --------
+    >>> box_aspect(np.array([[0.0, 0, 10, 0, 10, 10, 0, 10]]),
+    ...            np.array([[4.0, -4, 14, -4, 14, 6]])).round(2).tolist()
+    [1.0]
+    >>> box_aspect(np.array([[0.0, 0, 30, 0, 30, 10, 0, 10]]),
+    ...            np.array([[3.0, -3, 33, -3, 33, 7]])).round(2).tolist()
+    [2.54]
+    """
+    pts = np.concatenate([np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2),
+                          np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)], axis=1)
+    ext = pts.max(axis=1) - pts.min(axis=1)
+    w, h = np.maximum(ext[:, 0], 1e-9), np.maximum(ext[:, 1], 1e-9)
+    return np.maximum(w / h, h / w)
 
 
 def face_angle_deviation(squares: np.ndarray) -> np.ndarray:

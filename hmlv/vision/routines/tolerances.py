@@ -102,3 +102,8 @@ class Tolerances:
     box_face_ratio_min: float = 0.5
     #: part quality (box): largest deviation of an interior angle of the face from 90 degrees
     box_face_angle_deg: float = 45.0
+    #: part quality (box): largest width/height (or height/width) of the reading's box.  A
+    #: cube's orthographic silhouette is at most sqrt(2) times as wide as high (an extent
+    #: is |a1| + |a2| + |a3| for a unit image axis a; both axes orthogonal, the ratio peaks
+    #: at a = (1, 1, 0) / sqrt(2), b = (0, 0, 1)); 1.9 leaves a third for perspective
+    box_aspect_max: float = 1.9
