@@ -154,6 +154,21 @@ def test_box_aspect_rejects_readings_no_view_of_a_cube_has():
     assert box_quality([square, ell], lines, replace(TOL, box_aspect_max=3.0))[0] == 1.0
 
 
+def test_icub_preset_takes_an_l_shifted_by_under_a_fifth_of_the_side_for_a_flat_reading():
+    from hmlv.vision.presets import load_preset
+
+    icub = load_preset("icub").tolerances
+    assert icub.translate_min_rel == pytest.approx(0.2)
+    square, _ = _cube()                                  # 60 px sides
+    for shift, icub_box in ((9.0, False), (13.0, True)):  # 0.15 and 0.22 of the side
+        move = np.array([[shift * 0.8, -shift * 0.6] * 3])
+        ell = square.reshape(4, 2)[:3].ravel()[None, :] + move
+        lines = _wireframe(square, ell)
+        tol = replace(icub, support_px=3.0, support_deg=10.0, meet_px=10.0)
+        assert bool(box_quality([square, ell], lines, tol)[0] > 0) is icub_box
+        assert box_quality([square, ell], lines, replace(tol, translate_min_rel=0.1))[0] > 0
+
+
 def test_quality_names_are_checked():
     assert get_quality("edgeSupport").arg_kinds == ("corner", "corner")
     with pytest.raises(ConfigError, match="did you mean 'edgeSupport'"):
