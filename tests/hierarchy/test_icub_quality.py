@@ -7,18 +7,17 @@ that the runner's corner-pair cap keeps the best supported pairs.
 
 from __future__ import annotations
 
-import json
-import shutil
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from model_copies import copy_model, edit_manifest
 
 from hmlv.errors import ConfigError, ModelError
 from hmlv.hierarchy.interface import InterfaceRule, select
 from hmlv.hierarchy.layermodel import load_model
-from hmlv.hierarchy.manifest import default_model_dir, load_manifest
+from hmlv.hierarchy.manifest import load_manifest
 from hmlv.vision.routines.quality import (
     box_aspect,
     box_edges,
@@ -192,19 +191,6 @@ def test_cap_keeps_the_best_supported_of_tied_parts():
                   quality=np.array([0.0, 1.0])).tolist() == [True, False]
 
 
-def _copy(tmp_path: Path) -> Path:
-    target = tmp_path / "icub"
-    shutil.copytree(default_model_dir() / "icub", target)
-    return target
-
-
-def _edit(model: Path, change) -> None:
-    path = model / "manifest.json"
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data, indent=1))
-
-
 def test_manifest_reads_quality_tie_and_decision_settings():
     manifest = load_manifest("icub")
     outputs = {o.predicate: o for layer in manifest.layers for o in layer.outputs}
@@ -219,12 +205,12 @@ def test_manifest_reads_quality_tie_and_decision_settings():
 
 
 def test_a_decision_flag_that_is_no_boolean_fails_with_its_line(tmp_path):
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "icub")
 
     def change(data):
         data["decision"]["inside_any_label"] = "false"
 
-    _edit(model, change)
+    edit_manifest(model, change)
     with pytest.raises(ModelError, match="inside_any_label must be true or false") as info:
         load_manifest(model)
     assert info.value.span is not None and "inside_any_label" in info.value.span.source_line
@@ -236,12 +222,12 @@ def test_a_decision_flag_that_is_no_boolean_fails_with_its_line(tmp_path):
                                         ("interface", "region_size"),
                                         ("interface", "region_min_qualty")])
 def test_misspelt_manifest_key_fails_with_its_line(tmp_path, where, key):
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "icub")
 
     def change(data):
         (data if where == "top" else data[where])[key] = 1
 
-    _edit(model, change)
+    edit_manifest(model, change)
     with pytest.raises(ModelError, match=f"unknown key '{key}'") as info:
         load_manifest(model)
     span = info.value.span
@@ -249,12 +235,12 @@ def test_misspelt_manifest_key_fails_with_its_line(tmp_path, where, key):
 
 
 def test_unknown_quality_name_fails(tmp_path):
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "icub")
 
     def change(data):
         data["layers"][0]["outputs"][1]["quality"] = "edgeSuport"
 
-    _edit(model, change)
+    edit_manifest(model, change)
     with pytest.raises(ModelError, match="unknown part quality 'edgeSuport'"):
         load_manifest(model)
 
@@ -310,7 +296,7 @@ def test_manifest_reads_the_per_region_cap(tmp_path):
     rule = load_manifest("icub").interface
     assert rule.per_region and rule.region_cell > 0 and rule.max_parts_per_region >= 1
     assert not load_manifest("synthetic").interface.per_region
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "icub")
 
     def change(data):
         data["interface"]["max_parts_per_region"] = 7
@@ -318,7 +304,7 @@ def test_manifest_reads_the_per_region_cap(tmp_path):
         data["interface"]["region_min_quality"] = 0.35
         data["layers"][1]["interface"] = {"max_parts_per_region": 3}
 
-    _edit(model, change)
+    edit_manifest(model, change)
     manifest = load_manifest(model)
     assert (manifest.interface.region_cell, manifest.interface.max_parts_per_region) == (90.0, 7)
     own = manifest.layers[1].interface
@@ -329,7 +315,7 @@ def test_manifest_reads_the_per_region_cap(tmp_path):
     def bad(data):
         data["interface"]["max_parts_per_region"] = 0
 
-    _edit(model, bad)
+    edit_manifest(model, bad)
     with pytest.raises(ModelError, match="max_parts_per_region must be >= 1") as info:
         load_manifest(model)
     assert info.value.span is not None and "interface" in info.value.span.source_line

@@ -2,19 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import shutil
-from pathlib import Path
-
 import pytest
 from click.testing import CliRunner
+from model_copies import copy_model, edit_manifest
 
 from hmlv.cli import main
 from hmlv.errors import ModelError
 from hmlv.hierarchy.layermodel import load_model
-from hmlv.hierarchy.manifest import default_model_dir, load_manifest
-
-BUNDLED = default_model_dir()
+from hmlv.hierarchy.manifest import load_manifest
 
 
 def test_bundled_models_chain_the_thesis_tables():
@@ -42,19 +37,6 @@ def test_rule_bodies_are_read_from_the_layer_files():
     assert ("isSquare", (1,)) in layer4.info.bodies["trainBodyFront"][0]
 
 
-def _copy(tmp_path: Path, name: str = "synthetic") -> Path:
-    target = tmp_path / name
-    shutil.copytree(BUNDLED / name, target)
-    return target
-
-
-def _edit(model: Path, change) -> None:
-    path = model / "manifest.json"
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data, indent=1))
-
-
 def test_missing_directory_and_manifest(tmp_path):
     with pytest.raises(ModelError, match="does not exist"):
         load_manifest(tmp_path / "nowhere")
@@ -64,7 +46,7 @@ def test_missing_directory_and_manifest(tmp_path):
 
 
 def test_missing_layer_file_is_located(tmp_path):
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "synthetic")
     (model / "layer3.mln").unlink()
     with pytest.raises(ModelError) as info:
         load_manifest(model)
@@ -75,33 +57,34 @@ def test_missing_layer_file_is_located(tmp_path):
 
 
 def test_undeclared_predicate_is_an_error(tmp_path):
-    model = _copy(tmp_path)
-    _edit(model, lambda d: d["layers"][0]["evidence"].append({"predicate": "isPerpendiculr"}))
+    model = copy_model(tmp_path, "synthetic")
+    edit_manifest(model, lambda d: d["layers"][0]["evidence"].append(
+        {"predicate": "isPerpendiculr"}))
     with pytest.raises(ModelError, match="layer1.mln does not declare.*did you mean "
                                          "'isPerpendicular'"):
         load_model(model)
 
 
 def test_unknown_kind_and_cast(tmp_path):
-    model = _copy(tmp_path)
-    _edit(model, lambda d: d["layers"][1]["outputs"][0].update(cast="cubefce"))
+    model = copy_model(tmp_path, "synthetic")
+    edit_manifest(model, lambda d: d["layers"][1]["outputs"][0].update(cast="cubefce"))
     with pytest.raises(ModelError, match="unknown kind 'cubefce'.*'cubeface'"):
         load_manifest(model)
-    model2 = _copy(tmp_path / "b")
-    _edit(model2, lambda d: d["layers"][0]["inputs"].append("lstruct"))
+    model2 = copy_model(tmp_path / "b", "synthetic")
+    edit_manifest(model2, lambda d: d["layers"][0]["inputs"].append("lstruct"))
     with pytest.raises(ModelError, match="no earlier layer produces"):
         load_manifest(model2)
 
 
 def test_kind_type_must_match_declaration(tmp_path):
-    model = _copy(tmp_path)
-    _edit(model, lambda d: d["kinds"]["lstruct"].update(type="lstructs"))
+    model = copy_model(tmp_path, "synthetic")
+    edit_manifest(model, lambda d: d["kinds"]["lstruct"].update(type="lstructs"))
     with pytest.raises(ModelError, match="kind 'lstruct' has type 'lstructs'"):
         load_model(model)
 
 
 def test_bad_json_is_located(tmp_path):
-    model = _copy(tmp_path)
+    model = copy_model(tmp_path, "synthetic")
     text = (model / "manifest.json").read_text().replace('"layers": [', '"layers": [,', 1)
     (model / "manifest.json").write_text(text)
     with pytest.raises(ModelError) as info:
@@ -117,7 +100,7 @@ def test_cli_reports_model_errors_with_exit_two(tmp_path):
 
 
 def test_unknown_routine_is_an_error(tmp_path):
-    model = _copy(tmp_path)
-    _edit(model, lambda d: d["layers"][0]["evidence"][0].update(routine="isPerpendiclar"))
+    model = copy_model(tmp_path, "synthetic")
+    edit_manifest(model, lambda d: d["layers"][0]["evidence"][0].update(routine="isPerpendiclar"))
     with pytest.raises(ModelError, match="unknown visual routine 'isPerpendiclar'"):
         load_model(model)
