@@ -179,9 +179,18 @@ def box_edges(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
     three edges from those corners to the L's points: the nine edges of a box seen with
     three faces, whose seven corners these are.
     """
-    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
-    lp = np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)
-    index, _ = _match_l(sq, lp)
+    sq, lp = _as_reading(squares, ls)
+    return _box_edges(sq, lp, _match_l(sq, lp)[0])
+
+
+def _as_reading(squares: np.ndarray, ls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Square rows as ``[n, 4, 2]`` corners and L rows as ``[n, 3, 2]`` points."""
+    return (np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2),
+            np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2))
+
+
+def _box_edges(sq: np.ndarray, lp: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """:func:`box_edges` for a matching ``index`` of :func:`_match_l`."""
     corners = np.take_along_axis(sq, index[:, :3, None], axis=1)
     sides = np.concatenate([sq, np.roll(sq, -1, axis=1)], axis=2)            # [n, 4, 4]
     arms = np.concatenate([lp[:, [0, 1]], lp[:, [1, 2]]], axis=2)           # [n, 2, 4]
@@ -205,9 +214,13 @@ def hidden_corner_depth(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
     >>> hidden_corner_depth(sq, back).round(1).tolist()
     [4.0, -5.7]
     """
-    sq = np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2)
-    lp = np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)
-    index, shift = _match_l(sq, lp)
+    sq, lp = _as_reading(squares, ls)
+    return _hidden_depth(sq, lp, *_match_l(sq, lp))
+
+
+def _hidden_depth(sq: np.ndarray, lp: np.ndarray, index: np.ndarray, shift: np.ndarray
+                  ) -> np.ndarray:
+    """:func:`hidden_corner_depth` for a matching ``(index, shift)`` of :func:`_match_l`."""
     hidden = sq[np.arange(len(sq)), index[:, 3]] + shift
     out = np.zeros(len(sq))
     for i in range(len(sq)):
@@ -234,16 +247,15 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
     that combines a square and an L of two different objects, or of one object and the
     table, has its depth edges (square corner to L point) where no segment is.
     """
-    edges = box_edges(args[0], args[1])
-    n = len(edges)
+    sq, lp = _as_reading(args[0], args[1])
+    n = len(sq)
     if not n:
         return np.zeros(0)
-    support = edge_support(edges.reshape(-1, 4), lines, tol.support_px,
+    index, shift = _match_l(sq, lp)
+    support = edge_support(_box_edges(sq, lp, index).reshape(-1, 4), lines, tol.support_px,
                            tol.support_deg).reshape(n, 9)
-    sq = np.asarray(args[0], dtype=np.float64).reshape(-1, 4, 2)
     side = np.linalg.norm(np.roll(sq, -1, axis=1) - sq, axis=2).mean(axis=1)
-    _, shift = _match_l(sq, np.asarray(args[1], dtype=np.float64).reshape(-1, 3, 2))
-    consistent = ((hidden_corner_depth(args[0], args[1]) >= -tol.meet_px)
+    consistent = ((_hidden_depth(sq, lp, index, shift) >= -tol.meet_px)
                   & (face_side_ratio(args[0]) >= tol.box_face_ratio_min)
                   & (face_angle_deviation(args[0]) <= tol.box_face_angle_deg)
                   & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side)
@@ -263,8 +275,7 @@ def box_aspect(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
     ...            np.array([[3.0, -3, 33, -3, 33, 7]])).round(2).tolist()
     [2.54]
     """
-    pts = np.concatenate([np.asarray(squares, dtype=np.float64).reshape(-1, 4, 2),
-                          np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2)], axis=1)
+    pts = np.concatenate(_as_reading(squares, ls), axis=1)
     ext = pts.max(axis=1) - pts.min(axis=1)
     w, h = np.maximum(ext[:, 0], 1e-9), np.maximum(ext[:, 1], 1e-9)
     return np.maximum(w / h, h / w)
