@@ -6,7 +6,7 @@ Runs ``hmlv infer`` on ``../shared/bench/problems/smokers-N`` with ``-bp``,
 * *cold*: one ``python -m hmlv.cli infer`` subprocess per run, timed with
   ``/usr/bin/time`` when present, else ``resource.getrusage`` -- what a user of
   the CLI pays, interpreter start-up and imports included;
-* *in-process*: the same run through :func:`hmlv.infer.api.run_infer_command`
+* *in-process*: the same run through :func:`hmlv.cli.run_infer_command`
   in this process after a warm-up run of each method (imports done, kernels
   loaded) -- what a caller of the Python API pays per call (parse, ground,
   infer, write), as ``time.process_time`` seconds.
@@ -103,10 +103,9 @@ def run_hmlv(args: list[str], cwd: Path) -> tuple[float, float, str]:
 def run_in_process(args: list[str], cwd: Path) -> tuple[float, object]:
     """CPU seconds of one ``hmlv infer`` run through the Python API in this process,
     and what the run returned (a ``CommandRun``)."""
-    from hmlv.infer.api import run_infer_command
-    from hmlv.infer.options import parse_alchemy_args
+    from hmlv.cli import infer_flags_class, run_infer_command
 
-    flags = parse_alchemy_args([*args, "--quiet"])
+    flags = infer_flags_class().parse([*args, "--quiet"])
     here = os.getcwd()
     os.chdir(cwd)
     try:

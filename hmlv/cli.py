@@ -10,6 +10,7 @@ commands accept them exactly as Alchemy spells them.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import sys
@@ -18,7 +19,8 @@ import click
 
 from hmlv.errors import HmlvError
 
-__all__ = ["main"]
+__all__ = ["main", "run_infer_command", "run_ground_command", "run_learnwts_command",
+           "infer_flags_class", "ground_flags_class", "learnwts_flags_class"]
 
 
 def handle_errors(func):
@@ -74,6 +76,239 @@ def check_command(program: str, evidence: tuple[str, ...], learn: bool) -> None:
 _ALCHEMY_ARGS = {"ignore_unknown_options": True, "allow_extra_args": True,
                  "help_option_names": ["--help"]}
 
+_FLAG_TYPES = {"str": str, "int": int, "float": float, "tog": bool, "flag": bool}
+
+
+def _field_name(flag: str) -> str:
+    """Attribute of a flag on a flags object: Alchemy's spelling; ``-no-prune`` -> ``no_prune``."""
+    return flag.lstrip("-").replace("-", "_")
+
+
+class _Flags:
+    """Base of the typed flags objects (one frozen dataclass per command, from its table)."""
+
+    table: dict = {}
+
+    @classmethod
+    def parse(cls, args: list[str]):
+        """Parse Alchemy-style ``args`` (exact names, one dash) into this flags object."""
+        from hmlv.infer.options import parse_alchemy_args
+
+        values = parse_alchemy_args(list(args), cls.table)
+        return cls(**{_field_name(k): v for k, v in values.items()},
+                   given=tuple(values))
+
+    def as_flags(self) -> dict:
+        """``{flag name: value}`` of the flags given, in Alchemy's spelling."""
+        return {name: getattr(self, _field_name(name)) for name in self.given}
+
+    def split(self, name: str) -> list[str]:
+        """A comma-separated flag as a list (empty when not given)."""
+        value = getattr(self, _field_name(name))
+        return [part.strip() for part in (value or "").split(",") if part.strip()]
+
+    def notes(self) -> list[str]:
+        """A note per given flag that changes nothing in hmlv."""
+        from hmlv.infer.options import unused_notes
+
+        return unused_notes(self.as_flags(), self.table)
+
+
+def _flags_class(name: str, table: dict) -> type:
+    """A frozen dataclass with one typed field per flag of ``table`` (``None``: not given)."""
+    fields = [(_field_name(flag), _FLAG_TYPES[row.kind] | None,
+               dataclasses.field(default=None)) for flag, row in table.items()]
+    fields.append(("given", tuple, dataclasses.field(default=())))
+    cls = dataclasses.make_dataclass(name, fields, bases=(_Flags,), frozen=True)
+    cls.table = table
+    cls.__doc__ = "The flags of one command run: Alchemy's names, ``None`` when not given."
+    return cls
+
+
+def _infer_table() -> dict:
+    from hmlv.infer.options import INFER_TABLE
+
+    return INFER_TABLE
+
+
+class _AlchemyCommand(click.Command):
+    """A command with Alchemy-style flags: ``--help`` lists its flag table, one line each."""
+
+    def __init__(self, *args, flag_table=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.flag_table = flag_table
+
+    def format_options(self, ctx, formatter) -> None:
+        from hmlv.infer.options import flags_help
+
+        formatter.write_paragraph()
+        formatter.write_text("Flags (Alchemy's spelling, one dash; hmlv's own with two):")
+        formatter.write(flags_help(self.flag_table()) + "\n")
+        formatter.write_paragraph()
+        formatter.write_text("--help  Show this message and exit.")
+
+
+@functools.cache
+def infer_flags_class() -> type:
+    """The typed flags object of ``hmlv infer`` (built from its flag table)."""
+    return _flags_class("InferFlags", _infer_table())
+
+
+@functools.cache
+def ground_flags_class() -> type:
+    """The typed flags object of ``hmlv ground``: infer's flags and ``--uai``."""
+    from hmlv.infer.options import Flag
+
+    table = dict(_infer_table())
+    table["-uai"] = Flag("-uai", "str", "hmlv: write the network in UAI format to this file")
+    return _flags_class("GroundFlags", table)
+
+
+def _ground_table() -> dict:
+    return ground_flags_class().table
+
+
+@dataclasses.dataclass(frozen=True)
+class CommandRun:
+    """What ``hmlv infer`` did: the network, the result, the lines written, notes."""
+
+    network: object
+    result: object
+    lines: tuple[str, ...]
+    style: str
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> str:
+        """One line for stderr: ground atoms, ground clauses, seconds (and MAP cost)."""
+        net, res = self.network, self.result
+        if res is None:
+            return (f"{net.n_vars} ground atoms, {net.n_clauses} ground clauses: wrote the "
+                    "network (-outputNetwork)")
+        text = (f"{net.n_vars} ground atoms, {net.n_clauses} ground clauses, "
+                f"{res.timings.get('total', 0.0):.3g} s ({res.method}: {res.message})")
+        if self.style in ("map", "map-all") and res.unsat_weight is not None:
+            text += f"; total weight of unsatisfied clauses {res.unsat_weight:.6g}"
+            if res.hard_violated:
+                text += f", {res.hard_violated} hard clause(s) broken"
+        return text
+
+
+def _query_items(flags) -> list:
+    from hmlv.errors import ConfigError
+    from hmlv.infer.queries import parse_queries, parse_query_file
+
+    items = list(parse_queries(flags.q)) if flags.q else []
+    if flags.f:
+        items.extend(parse_query_file(flags.f))
+    if not items:
+        raise ConfigError("empty query: give -q and/or -f")
+    return items
+
+
+def _ground_options(flags, prune: bool):
+    from hmlv.infer.api import GroundOptions
+
+    mem = flags.memLimit
+    return GroundOptions(closed_world=tuple(flags.split("cw")),
+                         open_world=tuple(flags.split("ow")), prune=prune,
+                         query_evidence=bool(flags.queryEvidence),
+                         mem_limit_kb=mem if mem is not None and mem > 0 else None)
+
+
+def _method_options(flags, method: str):
+    from hmlv.infer import get_method
+    from hmlv.infer.options import FLAG_FIELDS, options_from_flags
+
+    values = {name: getattr(flags, _field_name(name), None) for name in FLAG_FIELDS}
+    values["damping"] = flags.damping
+    if flags.walksatType is not None:
+        values["init"] = "maxwalksat" if flags.walksatType else "walksat"
+    return options_from_flags(get_method(method), method, values)
+
+
+def run_infer_command(flags, *, progress=None) -> CommandRun:
+    """Run ``hmlv infer`` from its flags object: write ``-r`` atomically, return the run."""
+    from hmlv.errors import ConfigError
+    from hmlv.infer.api import (
+        ALCHEMY_DEFAULT_SEED,
+        InferOptions,
+        infer_network,
+        load_model,
+        query_map_state,
+    )
+    from hmlv.infer.options import choose_method, method_notes
+    from hmlv.infer.output import (
+        bp_lines,
+        map_all_lines,
+        map_true_lines,
+        marginal_lines,
+        write_atomically,
+    )
+
+    if isinstance(flags, (list, tuple)):
+        flags = infer_flags_class().parse(flags)
+    for required in ("i", "r"):
+        if not getattr(flags, required):
+            raise ConfigError(f"flag -{required} is required")
+    items = _query_items(flags)
+    method, style = choose_method(flags.as_flags())
+    notes = tuple(flags.notes() + method_notes(flags.as_flags(), method))
+    method_options = _method_options(flags, method)
+    for path in flags.split("e"):
+        if not path.endswith(".db"):
+            raise ConfigError(f"evidence file '{path}' must end in .db (Alchemy reads any "
+                              "other -e file as .mln text)")
+    model, evidence = load_model(flags.split("i"), flags.split("e"))
+    seed = flags.seed if flags.seed is not None and flags.seed >= 0 else ALCHEMY_DEFAULT_SEED
+    # Alchemy's BP prints the hidden atoms of the whole network, so BP is not pruned
+    prune = not flags.no_prune and style != "bp"
+    settings = InferOptions(**dataclasses.asdict(_ground_options(flags, prune)), seed=seed,
+                            method_options=method_options)
+    if flags.outputNetwork:
+        return _output_network(model, evidence, items, settings, flags.r, notes)
+    network, result = infer_network(model, evidence, items, method, settings,
+                                    progress=progress)
+    if style == "bp":
+        lines = bp_lines(network, result.marginals, result.query_marginals,
+                         query_names=result.query_atoms)
+    elif style in ("marginal", "exact"):
+        lines = marginal_lines(network, result.query_marginals, smoothed=style == "marginal",
+                               formula_probabilities=result.formula_probabilities)
+    elif style == "map":
+        lines = map_true_lines(network, result.state, query_map_state(network, result.state))
+    else:
+        lines = map_all_lines(network, query_map_state(network, result.state))
+    write_atomically(flags.r, lines)
+    return CommandRun(network, result, tuple(lines), style, notes)
+
+
+def _output_network(model, evidence, items, settings, path: str, notes) -> CommandRun:
+    """``-outputNetwork``: the ground network to ``path`` instead of running inference."""
+    from hmlv.infer.api import ground
+    from hmlv.infer.network_text import network_lines
+    from hmlv.infer.output import write_atomically
+
+    network = ground(model, evidence, items, settings)
+    lines = network_lines(network)
+    write_atomically(path, lines)
+    return CommandRun(network, None, tuple(lines), "network", notes)
+
+
+def run_ground_command(program: str, flags) -> object:
+    """Run ``hmlv ground``: ground ``program`` with ``-e``/``-q``/``-cw``/``-ow`` flags and,
+    with ``--uai``, write the network in UAI format; returns the network."""
+    from hmlv.ground.uai import write_uai
+    from hmlv.infer.api import ground, load_model
+
+    if isinstance(flags, (list, tuple)):
+        flags = ground_flags_class().parse(flags)
+    items = _query_items(flags)
+    model, evidence = load_model([program] + flags.split("i"), flags.split("e"))
+    network = ground(model, evidence, items, _ground_options(flags, not flags.no_prune))
+    if flags.uai:
+        write_uai(network, flags.uai)
+    return network
+
 
 def _progress_bar(quiet: bool):
     """A tqdm bar on stderr that appears only for runs over about a second."""
@@ -92,39 +327,43 @@ def _progress_bar(quiet: bool):
     return bar, progress
 
 
-@main.command("infer", context_settings=_ALCHEMY_ARGS, add_help_option=True)
+def _echo_notes(command: str, notes) -> None:
+    for note in notes:
+        click.echo(f"hmlv {command}: {note}", err=True)
+
+
+@main.command("infer", cls=_AlchemyCommand, flag_table=_infer_table,
+              context_settings=_ALCHEMY_ARGS)
 @click.pass_context
 @handle_errors
 def infer_command(ctx):
-    """Alchemy's infer: -i PROG.mln -e EV.db -r OUT -q PREDS [-bp|-ms|-m|-a|-p|-exact] ...
+    """Alchemy's infer: -i PROG.mln -e EV.db -r OUT -q PREDS [-bp|-lifted|-ms|-m|-a|-p|-exact].
 
-    Every Alchemy flag of spec e.2 is accepted by its exact name.  Also: --damping X
-    (BP), --no-prune (keep the whole network), --quiet (no progress bar).
+    Every flag of Alchemy's infer is accepted by its exact name; those that change
+    nothing in hmlv say so on stderr.
     """
-    from hmlv.infer.api import run_infer_command
-    from hmlv.infer.options import parse_alchemy_args
-
-    flags = parse_alchemy_args(list(ctx.args))
-    bar, progress = _progress_bar(bool(flags.get("-quiet")))
+    flags = infer_flags_class().parse(ctx.args)
+    bar, progress = _progress_bar(bool(flags.quiet))
     try:
         run = run_infer_command(flags, progress=progress)
     finally:
         if bar is not None:
             bar.close()
+    _echo_notes("infer", run.notes)
     click.echo(f"hmlv infer: {run.summary()}", err=True)
 
 
-@main.command("ground", context_settings=_ALCHEMY_ARGS)
+@main.command("ground", cls=_AlchemyCommand, flag_table=_ground_table,
+              context_settings=_ALCHEMY_ARGS)
 @click.argument("program", type=click.Path())
 @click.pass_context
 @handle_errors
 def ground_command(ctx, program):
-    """Ground PROGRAM: -e EV.db -q PREDS [-cw/-ow/-queryEvidence] [--uai OUT.uai] [--no-prune]."""
-    from hmlv.infer.api import run_ground_command
-    from hmlv.infer.options import INFER_FLAGS, parse_alchemy_args
+    """Ground PROGRAM: -e EV.db -q PREDS [-cw/-ow/-queryEvidence] [--uai OUT.uai] [--no-prune].
 
-    table = dict(INFER_FLAGS, **{"-uai": "str"})
-    network = run_ground_command(program, parse_alchemy_args(list(ctx.args), table))
+    Takes infer's flags; those that only steer inference are read and ignored.
+    """
+    network = run_ground_command(program, ground_flags_class().parse(ctx.args))
     click.echo(f"hmlv ground: {network.n_vars} ground atoms, {network.n_clauses} ground "
                f"clauses, {network.n_blocks} blocks, {network.stats['seconds']:.3g} s", err=True)
 
@@ -132,35 +371,84 @@ def ground_command(ctx, program):
 # --- learning commands (learnwts) ------------------------------------------
 
 
-@main.command("learnwts", context_settings=_ALCHEMY_ARGS, add_help_option=True)
+def _learnwts_table() -> dict:
+    from hmlv.learn.options import LEARNWTS_TABLE
+
+    return LEARNWTS_TABLE
+
+
+@functools.cache
+def learnwts_flags_class() -> type:
+    """The typed flags object of ``hmlv learnwts`` (built from its flag table)."""
+    return _flags_class("LearnwtsFlags", _learnwts_table())
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnwtsRun:
+    """What one ``learnwts`` run did (for the command's closing line)."""
+
+    output: str
+    result: object
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> str:
+        """One line for stderr: method, weights, iterations, output file, seconds."""
+        r = self.result
+        seconds = sum(r.timings.values())
+        return (f"{r.method}: {len(r.weights)} weights, {r.n_iter} iterations, {r.message}; "
+                f"wrote {self.output} in {seconds:.3g} s")
+
+
+def run_learnwts_command(flags, progress=None) -> LearnwtsRun:
+    """Run ``learnwts`` from its flags object: learn, then write ``-o`` atomically."""
+    from hmlv.errors import ConfigError
+    from hmlv.lang.api import load_mln
+    from hmlv.learn.api import learn, training_files, write_learned_mln
+    from hmlv.learn.options import infer_notes, learning_seed, options_from_flags
+
+    if isinstance(flags, (list, tuple)):
+        flags = learnwts_flags_class().parse(flags)
+    if not flags.i:
+        raise ConfigError("learnwts needs an input .mln (-i)")
+    if not flags.o:
+        raise ConfigError("learnwts needs an output .mln (-o)")
+    trains = training_files(flags.split("t"), flags.l)
+    if not trains:
+        raise ConfigError("no training database given (-t or -l)")
+    given = flags.as_flags()
+    options = options_from_flags(given)
+    if options.discriminative and not options.non_evidence:
+        raise ConfigError("discriminative learning (-d) needs the non-evidence predicates (-ne)")
+    program = load_mln(flags.split("i")[0])
+    result = learn(program, trains, options.method, options, seed=learning_seed(given),
+                   callback=progress)
+    write_learned_mln(flags.o, result.models[0], result)
+    return LearnwtsRun(flags.o, result, tuple(flags.notes() + infer_notes(given)))
+
+
+@main.command("learnwts", cls=_AlchemyCommand, flag_table=_learnwts_table,
+              context_settings=_ALCHEMY_ARGS)
 @click.pass_context
 @handle_errors
 def learnwts_command(ctx):
     """Alchemy's learnwts: -i PROG.mln -o OUT.mln -t TRAIN.db[,..] [-g | -d -ne PREDS] ...
 
     Methods: -g (pseudo-likelihood, L-BFGS-B), -d with -dCG (default), -dNewton or
-    -dVP.  Alchemy's flags of spec f.1 by their exact names (-dNumIter, -priorStdDev,
-    -noPrior, -noAddUnitClauses, -multipleDatabases, -gMaxIter, -maxSteps, -seed, ...).
-    Also: --exact (exact expectations instead of MC-SAT), --vp-mcsat (voted perceptron
-    on MC-SAT counts, as Alchemy's -dVP, instead of MAP counts), --samplesat (-dCG /
-    -dNewton with Alchemy's per-iteration SampleSAT-style MC-SAT instead of persistent
-    chains), --last-iterate (-dCG / -dNewton return their last iterate, as Alchemy,
-    not the mean of the second half), --quiet (no progress).
+    -dVP.  Every flag of Alchemy's learnwts is accepted by its exact name; those that
+    change nothing in hmlv say so on stderr.
     """
     # learning makes many tiny matrix products: threaded BLAS only contends (before numpy loads)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from hmlv.infer.options import parse_alchemy_args
-    from hmlv.learn.api import LEARNWTS_FLAGS, run_learnwts_command
-
-    flags = parse_alchemy_args(list(ctx.args), LEARNWTS_FLAGS)
+    flags = learnwts_flags_class().parse(ctx.args)
 
     def progress(record) -> None:
         objective = "n/a" if record.objective != record.objective else f"{record.objective:.6g}"
         click.echo(f"iteration {record.iteration}: objective {objective}, "
                    f"gradient norm {record.grad_norm:.6g}", err=True)
 
-    quiet = bool(flags.get("-quiet"))
+    quiet = bool(flags.quiet)
     run = run_learnwts_command(flags, progress=None if quiet else progress)
+    _echo_notes("learnwts", run.notes)
     if not quiet:
         click.echo(f"hmlv learnwts: {run.summary()}", err=True)
 

@@ -40,8 +40,8 @@ TITLE = "Hand-coded against learned weights (thesis Tables 4.3 and 4.4)"
 #: the thesis's hand-coded weight
 HAND_WEIGHT = 0.7
 
-#: learnwts flag of each learned weight source
-LEARN_FLAGS = {"SCG": "-dCG", "DN": "-dNewton", "VP": "-dVP"}
+#: weight source -> learning method (learnwts -dCG, -dNewton, -dVP)
+LEARN_METHODS = {"SCG": "cg", "DN": "dn", "VP": "vp"}
 
 #: the two test sets: (table, noise)
 NOISE_SETS = (("4.3", "sp-0.01"), ("4.4", "rgb-0.008"))
@@ -65,8 +65,7 @@ def build_models(out: Path, n_positive: int, seed: int,
                  methods: tuple[str, ...] = WEIGHT_METHODS) -> dict[str, Path]:
     """Write one model directory per weight source under ``out``; return them by name."""
     from hmlv.hierarchy.layermodel import load_model
-    from hmlv.infer.options import parse_alchemy_args
-    from hmlv.learn.api import LEARNWTS_FLAGS, run_learnwts_command
+    from hmlv.learn.api import LearnOptions, learn, write_learned_mln
 
     bundled = load_model("synthetic").manifest
     models = {}
@@ -80,7 +79,7 @@ def build_models(out: Path, n_positive: int, seed: int,
         file_name = layer.path.name
         if "hand" in methods:
             write_text(models["hand"] / file_name, set_weights(text, HAND_WEIGHT))
-        learned = [m for m in methods if m in LEARN_FLAGS]
+        learned = [m for m in methods if m in LEARN_METHODS]
         if not learned:
             continue
         rules = layer_rules(layer.path, layer.queries, tuple(e.predicate for e in layer.evidence))
@@ -90,11 +89,14 @@ def build_models(out: Path, n_positive: int, seed: int,
                                  declarations(layer.path))
         source = write_text(train_dir / f"{layer.name}-unweighted.mln", strip_weights(text))
         for method in learned:
-            args = ["-i", str(source), "-o", str(models[method] / file_name),
-                    "-t", ",".join(str(p) for p in dbs), "-d", LEARN_FLAGS[method],
-                    "-ne", ",".join(layer.queries), "-multipleDatabases", "-noAddUnitClauses",
-                    "-seed", str(seed), "--exact", "--quiet"]
-            run_learnwts_command(parse_alchemy_args(args, LEARNWTS_FLAGS))
+            # learnwts -d (the method's flag) -ne QUERIES -multipleDatabases
+            # -noAddUnitClauses -seed SEED --exact
+            options = LearnOptions(method=LEARN_METHODS[method],
+                                   non_evidence=tuple(layer.queries), multiple_databases=True,
+                                   add_unit_clauses=False, inference="exact")
+            result = learn(str(source), [str(p) for p in dbs], options.method, options,
+                           seed=seed)
+            write_learned_mln(models[method] / file_name, result.models[0], result)
     return models
 
 

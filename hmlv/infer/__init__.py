@@ -26,6 +26,7 @@ __all__ = ["METHODS", "get_method", "InferenceResult"]
 #: registry name -> module implementing ``Options`` and ``run``
 METHODS: dict[str, str] = {
     "bp": "hmlv.infer.bp",
+    "lifted_bp": "hmlv.infer.lifted_bp",
     "mcsat": "hmlv.infer.mcsat",
     "maxwalksat": "hmlv.infer.maxwalksat",
     "gibbs": "hmlv.infer.gibbs",

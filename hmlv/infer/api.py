@@ -1,4 +1,5 @@
-"""The high-level inference call: ``hmlv.infer(mln, evidence, queries, method=...)``.
+"""The high-level calls: ``hmlv.infer(mln, evidence, queries, method, options)`` and
+``ground(mln, evidence, queries, options)``.
 
 It loads and compiles the model when given paths or parsed objects, grounds
 it (:func:`hmlv.ground.grounder.ground`), runs one algorithm from the
@@ -13,14 +14,14 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hmlv.errors import ConfigError
-from hmlv.ground.grounder import ground
+from hmlv.errors import ConfigError, did_you_mean
+from hmlv.ground.grounder import ground as _ground
 from hmlv.ground.model import CompiledModel, Evidence
 from hmlv.ground.network import GroundNetwork
 from hmlv.ground.query_items import QueryItem
@@ -30,11 +31,14 @@ from hmlv.infer.output import atom_names
 from hmlv.infer.queries import parse_queries
 from hmlv.infer.result import InferenceResult
 
-__all__ = ["infer", "infer_network", "load_model", "query_items", "query_map_state",
-           "ALCHEMY_DEFAULT_SEED"]
+__all__ = ["infer", "infer_network", "ground", "load_model", "query_items",
+           "query_map_state", "GroundOptions", "InferOptions", "ALCHEMY_DEFAULT_SEED"]
 
 #: Alchemy's fixed default seed (U9)
 ALCHEMY_DEFAULT_SEED = 2350877
+
+#: methods without randomness, which (as Alchemy's BP) keep identical ground clauses apart
+_DETERMINISTIC = ("bp", "lifted_bp")
 
 
 def query_items(queries) -> tuple[QueryItem, ...]:
@@ -133,36 +137,110 @@ def query_map_state(network: GroundNetwork, state: np.ndarray | None) -> np.ndar
     return out
 
 
-def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str = "bp", *,
-                  seed: int | None = None, rng: np.random.Generator | None = None,
-                  closed_world: Sequence[str] = (), open_world: Sequence[str] = (),
-                  soft_evidence=(), prune: bool = True, query_evidence: bool = False,
-                  mem_limit_kb: int | None = None, progress=None, options=None,
-                  **option_values: Any) -> tuple[GroundNetwork, InferenceResult]:
+@dataclasses.dataclass(frozen=True)
+class GroundOptions:
+    """How a model is grounded (Alchemy flag in brackets).
+
+    Attributes
+    ----------
+    closed_world : tuple of str
+        Predicates whose unknown atoms are false (``-cw``).
+    open_world : tuple of str
+        Evidence predicates whose atoms not in the evidence are unknown (``-ow``).
+    soft_evidence : tuple of (predicate, args, weight)
+        Weighted ground atoms, added as unit clauses.
+    prune : bool
+        Query-relevant pruning (on by default; ``--no-prune``).
+    query_evidence : bool
+        Query atoms not in the evidence are false evidence (``-queryEvidence``).
+    mem_limit_kb : int or None
+        Largest grounding memory in kilobytes (``-memLimit``); ``None``: no limit.
+    """
+
+    closed_world: tuple[str, ...] = ()
+    open_world: tuple[str, ...] = ()
+    soft_evidence: tuple = ()
+    prune: bool = True
+    query_evidence: bool = False
+    mem_limit_kb: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("closed_world", "open_world", "soft_evidence"):
+            value = getattr(self, name)
+            object.__setattr__(self, name, (value,) if isinstance(value, str) else tuple(value))
+
+
+@dataclasses.dataclass(frozen=True)
+class InferOptions(GroundOptions):
+    """Everything :func:`infer` needs besides the model, the evidence and the queries.
+
+    Attributes
+    ----------
+    seed : int or None
+        Random seed (``-seed``; default Alchemy's 2350877) when no Generator is given.
+    method_options : Options instance, mapping, or None
+        The method's own settings: its ``Options`` dataclass, or a mapping of
+        its field names (``{"max_steps": 500}``); ``None``: its defaults.
+    closed_world, open_world, soft_evidence, prune, query_evidence, mem_limit_kb :
+        As :class:`GroundOptions`.
+    """
+
+    seed: int | None = None
+    method_options: Any = None
+
+
+_GROUND_FIELDS = tuple(f.name for f in dataclasses.fields(GroundOptions))
+_INFER_FIELDS = tuple(f.name for f in dataclasses.fields(InferOptions))
+
+
+def _split_keywords(options: InferOptions | None, keywords: dict[str, Any]
+                    ) -> tuple[InferOptions, dict[str, Any]]:
+    """``options`` with the keywords that name its fields; the rest are method options."""
+    options = options or InferOptions()
+    if not isinstance(options, InferOptions):
+        raise ConfigError(f"options must be an InferOptions, got {type(options).__name__} "
+                          "(a method's Options goes in InferOptions(method_options=...))")
+    own = {k: v for k, v in keywords.items() if k in _INFER_FIELDS}
+    rest = {k: v for k, v in keywords.items() if k not in _INFER_FIELDS}
+    return (dataclasses.replace(options, **own) if own else options), rest
+
+
+def _method_options(module, name: str, given: Any, keywords: dict[str, Any]):
+    if given is None or isinstance(given, Mapping):
+        values = dict(given or {})
+        values.update(keywords)
+        return build_options(module, name, values)
+    if keywords:
+        raise ConfigError("give the method's settings either as method_options=Options(...) "
+                          "or as option keywords, not both")
+    return given
+
+
+def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str = "bp",
+                  options: InferOptions | None = None, *,
+                  rng: np.random.Generator | None = None, progress=None,
+                  **keywords: Any) -> tuple[GroundNetwork, InferenceResult]:
     """Ground and run one method; return the network and the filled result.
 
-    ``options`` may be a ready ``Options`` instance of the method; otherwise
-    ``option_values`` are its field names.
+    ``options`` is an :class:`InferOptions`; ``keywords`` may name its fields
+    (``seed=3``, ``query_evidence=True``) or fields of the method's ``Options``
+    (``max_steps=500``), which override it.
     """
     t_start = time.perf_counter()
+    settings, rest = _split_keywords(options, keywords)
     name = canonical_method(method)
     module = get_method(name)
     # importing a method's module may load numba: timed apart from the grounding
     t0 = time.perf_counter()
-    if options is None:
-        options = build_options(module, name, option_values)
-    elif option_values:
-        raise ConfigError("give either options=Options(...) or option keywords, not both")
-    if rng is None and name != "bp":  # BP is deterministic: spare it loading numpy.random
+    method_options = _method_options(module, name, settings.method_options, rest)
+    if rng is None and name not in _DETERMINISTIC:  # spare BP loading numpy.random
+        seed = settings.seed
         rng = np.random.default_rng(ALCHEMY_DEFAULT_SEED if seed is None else seed)
     items = query_items(queries)
-    network = ground(model, evidence, queries=items, closed_world=closed_world,
-                     open_world=open_world, prune=prune, mem_limit_kb=mem_limit_kb,
-                     query_evidence=query_evidence, soft_evidence=soft_evidence,
-                     merge=name != "bp")
+    network = _ground_compiled(model, evidence, items, settings, merge=name not in _DETERMINISTIC)
     t1 = time.perf_counter()
     qvars = network.query_var[network.query_var >= 0].astype(np.int64)
-    result = module.run(network, qvars, options, rng, progress=progress)
+    result = module.run(network, qvars, method_options, rng, progress=progress)
     t2 = time.perf_counter()
     if result.marginals is not None:
         qm = np.array(network.query_value, dtype=np.float64, copy=True)
@@ -179,11 +257,25 @@ def infer_network(model: CompiledModel, evidence: Evidence, queries, method: str
     return network, filled
 
 
-def infer(mln, evidence=(), queries=None, method: str = "bp", *, seed: int | None = None,
-          rng: np.random.Generator | None = None, closed_world: Sequence[str] = (),
-          open_world: Sequence[str] = (), soft_evidence=(), prune: bool = True,
-          query_evidence: bool = False, mem_limit_kb: int | None = None, progress=None,
-          **options: Any) -> InferenceResult:
+def _ground_compiled(model: CompiledModel, evidence: Evidence, items, settings: GroundOptions,
+                     merge: bool = True) -> GroundNetwork:
+    return _ground(model, evidence, queries=items, closed_world=settings.closed_world,
+                   open_world=settings.open_world, prune=settings.prune,
+                   mem_limit_kb=settings.mem_limit_kb, query_evidence=settings.query_evidence,
+                   soft_evidence=settings.soft_evidence, merge=merge)
+
+
+def _load(mln, evidence, soft_evidence) -> tuple[CompiledModel, Evidence, tuple]:
+    """Model, evidence, and the soft evidence still to add at grounding."""
+    if isinstance(mln, CompiledModel) and isinstance(evidence, Evidence):
+        return mln, evidence, tuple(soft_evidence)
+    model, ev = load_model(mln, evidence, soft_evidence=soft_evidence)
+    return model, ev, ()
+
+
+def infer(mln, evidence=(), queries=None, method: str = "bp",
+          options: InferOptions | None = None, *, rng: np.random.Generator | None = None,
+          progress=None, **keywords: Any) -> InferenceResult:
     """Ground a Markov logic network with evidence and run an inference method.
 
     Parameters
@@ -197,19 +289,21 @@ def infer(mln, evidence=(), queries=None, method: str = "bp", *, seed: int | Non
         Alchemy's ``-q`` syntax (``"Smokes,Cancer(Anna)"``), a list of such
         strings, or :class:`~hmlv.ground.query_items.QueryItem` objects.
     method : str
-        ``"bp"``, ``"mcsat"`` (``"ms"``), ``"maxwalksat"`` (``"map"``),
-        ``"gibbs"`` or ``"exact"``.
-    seed, rng :
-        Randomness: an explicit Generator, or a seed (default Alchemy's 2350877).
-    closed_world, open_world : sequence of str
-        Alchemy's ``-cw`` / ``-ow`` predicate names.
-    soft_evidence : iterable of (predicate, args, weight)
-        Weighted ground atoms, added as unit clauses.
-    prune : bool
-        Query-relevant pruning (default on).
-    **options :
-        Fields of the method's ``Options`` (e.g. ``max_steps=500``); an unknown
-        name raises :class:`~hmlv.errors.ConfigError` with a suggestion.
+        ``"bp"``, ``"lifted_bp"``, ``"mcsat"`` (``"ms"``), ``"maxwalksat"``
+        (``"map"``), ``"gibbs"`` or ``"exact"``.
+    options : InferOptions, optional
+        Grounding settings (``-cw``, ``-ow``, soft evidence, pruning,
+        ``-queryEvidence``, ``-memLimit``), the seed and the method's options.
+    rng : numpy.random.Generator, optional
+        The run's randomness (default: a Generator seeded with ``options.seed``,
+        else Alchemy's 2350877).
+    progress : callable, optional
+        ``progress(done, total)`` during the run.
+    **keywords :
+        Shortcuts: a field of :class:`InferOptions` (``seed=3``,
+        ``closed_world=["Cancer"]``) or of the method's ``Options``
+        (``max_steps=500``); an unknown name raises
+        :class:`~hmlv.errors.ConfigError` with a suggestion.
 
     Returns
     -------
@@ -225,131 +319,40 @@ def infer(mln, evidence=(), queries=None, method: str = "bp", *, seed: int | Non
     >>> result.marginal_map()["Cancer(Anna)"]  # doctest: +SKIP
     0.817574
     """
-    if isinstance(mln, CompiledModel) and isinstance(evidence, Evidence):
-        model, ev = mln, evidence
-        soft = soft_evidence
-    else:
-        model, ev = load_model(mln, evidence, soft_evidence=soft_evidence)
-        soft = ()
-    _, result = infer_network(model, ev, queries, method, seed=seed, rng=rng,
-                              closed_world=closed_world, open_world=open_world,
-                              soft_evidence=soft, prune=prune, query_evidence=query_evidence,
-                              mem_limit_kb=mem_limit_kb, progress=progress, **options)
+    settings, rest = _split_keywords(options, keywords)
+    model, ev, soft = _load(mln, evidence, settings.soft_evidence)
+    settings = dataclasses.replace(settings, soft_evidence=soft)
+    _, result = infer_network(model, ev, queries, method, settings, rng=rng, progress=progress,
+                              **rest)
     return result
 
 
-@dataclasses.dataclass(frozen=True)
-class CommandRun:
-    """What ``hmlv infer`` did: the network, the result, the lines written, a summary."""
+def ground(mln, evidence=(), queries=None, options: GroundOptions | None = None,
+           **keywords: Any) -> GroundNetwork:
+    """Ground a model with its evidence into the flat network every method reads.
 
-    network: GroundNetwork
-    result: InferenceResult
-    lines: tuple[str, ...]
-    style: str
+    Parameters
+    ----------
+    mln : str, path, Program, or CompiledModel
+        As for :func:`infer`.
+    evidence : paths, Databases, or Evidence
+        As for :func:`infer`.
+    queries : str or sequence
+        As for :func:`infer` (with pruning, the network keeps what they depend on).
+    options : GroundOptions, optional
+    **keywords :
+        Fields of :class:`GroundOptions` (``prune=False``).
 
-    def summary(self) -> str:
-        """One line for stderr: ground atoms, ground clauses, seconds (and MAP cost)."""
-        net, res = self.network, self.result
-        text = (f"{net.n_vars} ground atoms, {net.n_clauses} ground clauses, "
-                f"{res.timings.get('total', 0.0):.3g} s ({res.method}: {res.message})")
-        if self.style in ("map", "map-all") and res.unsat_weight is not None:
-            text += f"; total weight of unsatisfied clauses {res.unsat_weight:.6g}"
-            if res.hard_violated:
-                text += f", {res.hard_violated} hard clause(s) broken"
-        return text
-
-
-def _split(value: str | None) -> list[str]:
-    if not value:
-        return []
-    return [v for v in value.split(",") if v]
-
-
-def run_infer_command(flags: dict, *, progress=None, hmlv_flags: dict | None = None
-                      ) -> CommandRun:
-    """Run ``hmlv infer`` from parsed Alchemy flags (see ``options.parse_alchemy_args``).
-
-    Writes the result file (``-r``) atomically and returns a :class:`CommandRun`.
+    Returns
+    -------
+    GroundNetwork
     """
-    from hmlv.infer.options import choose_method, options_from_flags
-    from hmlv.infer.output import (
-        bp_lines,
-        map_all_lines,
-        map_true_lines,
-        marginal_lines,
-        write_atomically,
-    )
-    from hmlv.infer.queries import parse_query_file
-
-    for required in ("i", "r"):
-        if not flags.get(required):
-            raise ConfigError(f"flag -{required} is required")
-    if not flags.get("q") and not flags.get("f"):
-        raise ConfigError("empty query: give -q and/or -f")
-    items: list[QueryItem] = []
-    if flags.get("q"):
-        items.extend(parse_queries(flags["q"]))
-    if flags.get("f"):
-        items.extend(parse_query_file(flags["f"]))
-    method, style = choose_method(flags)
-    module = get_method(method)
-    alchemy_values = {k: flags.get(k) for k in
-                      ("maxSteps", "mwsMaxSteps", "tries", "targetWt", "breakHardClauses",
-                       "heuristic", "tabuLength", "burnMinSteps", "burnMaxSteps", "maxSeconds",
-                       "numSolutions", "saRatio", "saTemperature", "lateSa", "numChains",
-                       "convThresh", "convIterations")}
-    alchemy_values["damping"] = flags.get("-damping")
-    options = options_from_flags(module, method, alchemy_values)
-    for path in _split(flags.get("e")):
-        if not path.endswith(".db"):
-            raise ConfigError(f"evidence file '{path}' must end in .db (Alchemy reads any "
-                              "other -e file as .mln text)")
-    model, evidence = load_model(_split(flags["i"]), _split(flags.get("e")))
-    seed = flags.get("seed")
-    if seed is None or seed < 0:
-        seed = ALCHEMY_DEFAULT_SEED
-    # Alchemy's BP prints the hidden atoms of the whole network, so BP is not pruned
-    prune = not flags.get("-no-prune") and style != "bp"
-    mem = flags.get("memLimit")
-    network, result = infer_network(
-        model, evidence, items, method, seed=seed, closed_world=_split(flags.get("cw")),
-        open_world=_split(flags.get("ow")), prune=prune,
-        query_evidence=bool(flags.get("queryEvidence")),
-        mem_limit_kb=mem if mem is not None and mem > 0 else None,
-        progress=progress, options=options)
-    if style == "bp":
-        lines = bp_lines(network, result.marginals, result.query_marginals,
-                         query_names=result.query_atoms)
-    elif style in ("marginal", "exact"):
-        lines = marginal_lines(network, result.query_marginals, smoothed=style == "marginal",
-                               formula_probabilities=result.formula_probabilities)
-    elif style == "map":
-        lines = map_true_lines(network, result.state, query_map_state(network, result.state))
-    else:
-        lines = map_all_lines(network, query_map_state(network, result.state))
-    write_atomically(flags["r"], lines)
-    return CommandRun(network, result, tuple(lines), style)
-
-
-def run_ground_command(program: str, flags: dict) -> GroundNetwork:
-    """Run ``hmlv ground``: ground ``program`` with ``-e``/``-q``/``-cw``/``-ow`` flags and,
-    when ``uai`` is given, write the network in UAI format."""
-    from hmlv.ground.uai import write_uai
-    from hmlv.infer.queries import parse_query_file
-
-    items: list[QueryItem] = []
-    if flags.get("q"):
-        items.extend(parse_queries(flags["q"]))
-    if flags.get("f"):
-        items.extend(parse_query_file(flags["f"]))
-    if not items:
-        raise ConfigError("empty query: give -q and/or -f")
-    model, evidence = load_model([program] + _split(flags.get("i")), _split(flags.get("e")))
-    mem = flags.get("memLimit")
-    network = ground(model, evidence, queries=items, closed_world=_split(flags.get("cw")),
-                     open_world=_split(flags.get("ow")), prune=not flags.get("-no-prune"),
-                     query_evidence=bool(flags.get("queryEvidence")),
-                     mem_limit_kb=mem if mem is not None and mem > 0 else None)
-    if flags.get("-uai"):
-        write_uai(network, flags["-uai"])
-    return network
+    options = options or GroundOptions()
+    unknown = [k for k in keywords if k not in _GROUND_FIELDS]
+    if unknown:
+        raise ConfigError(f"unknown grounding option '{unknown[0]}'"
+                          f"{did_you_mean(unknown[0], _GROUND_FIELDS)}")
+    options = dataclasses.replace(options, **keywords) if keywords else options
+    model, ev, soft = _load(mln, evidence, options.soft_evidence)
+    return _ground_compiled(model, ev, query_items(queries),
+                            dataclasses.replace(options, soft_evidence=soft))

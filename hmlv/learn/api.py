@@ -10,19 +10,20 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hmlv.errors import ConfigError, UnknownPredicateError, did_you_mean
+from hmlv.errors import ConfigError, InputError, UnknownPredicateError, did_you_mean
 from hmlv.learn.learner import learn_compiled
-from hmlv.learn.options import DEFAULT_SEED, LearnOptions
+from hmlv.learn.options import DEFAULT_SEED, LearnOptions, options_from_flags
 from hmlv.learn.result import IterationRecord, LearnResult
 from hmlv.learn.writer import write_learned_mln
 
-__all__ = ["learn", "write_learned_mln", "LEARNWTS_FLAGS", "LearnwtsRun",
-           "run_learnwts_command", "options_from_flags"]
+__all__ = ["learn", "write_learned_mln", "training_files", "options_from_flags",
+           "LearnOptions"]
 
 
 def _program(mln):
@@ -56,10 +57,11 @@ def _check_non_evidence(model, names: Sequence[str]) -> None:
                 f"unknown predicate '{name}' in -ne{did_you_mean(name, declared)}")
 
 
-def learn(mln, databases, method: str = "cg", *, non_evidence: Sequence[str] = (),
-          seed: int | None = None, rng: np.random.Generator | None = None,
+def learn(mln, databases, method: str = "cg", options: LearnOptions | None = None, *,
+          non_evidence: Sequence[str] = (), seed: int | None = None,
+          rng: np.random.Generator | None = None,
           callback: Callable[[IterationRecord], None] | None = None,
-          **options: Any) -> LearnResult:
+          **keywords: Any) -> LearnResult:
     """Learn the weights of a Markov logic network from training databases.
 
     Parameters
@@ -72,15 +74,21 @@ def learn(mln, databases, method: str = "cg", *, non_evidence: Sequence[str] = (
     method : str
         ``"pll"`` (generative, Alchemy's ``-g``), ``"vp"``, ``"dn"`` or ``"cg"``
         (discriminative ``-dVP``, ``-dNewton``, ``-dCG``; ``cg`` is Alchemy's default).
+        With ``options`` given, its ``method`` wins.
+    options : LearnOptions, optional
+        Every setting of learning in one object (see
+        :class:`~hmlv.learn.options.LearnOptions`).
     non_evidence : sequence of str
-        Query predicates (``-ne``): required for the discriminative methods.
+        Query predicates (``-ne``): required for the discriminative methods
+        (overrides ``options.non_evidence`` when given).
     seed, rng :
         Randomness: an explicit Generator, or a seed (default Alchemy's 2350877).
     callback : callable, optional
         Receives an :class:`~hmlv.learn.result.IterationRecord` per iteration.
-    **options :
-        Fields of :class:`~hmlv.learn.options.LearnOptions` (``n_iter``,
-        ``prior_std``, ``learning_rate``, ...); a misspelt name is a ConfigError.
+    **keywords :
+        Shortcuts for fields of :class:`~hmlv.learn.options.LearnOptions`
+        (``n_iter``, ``prior_std``, ``learning_rate``, ...) over ``options``; a
+        misspelt name is a ConfigError.
 
     Returns
     -------
@@ -97,7 +105,14 @@ def learn(mln, databases, method: str = "cg", *, non_evidence: Sequence[str] = (
         A ``non_evidence`` name that is not declared; an undeclared predicate in
         a training database (located at its line and column).
     """
-    opts = LearnOptions.from_kwargs(method=method, non_evidence=tuple(non_evidence), **options)
+    if options is None:
+        opts = LearnOptions.from_kwargs(method=method, non_evidence=tuple(non_evidence),
+                                        **keywords)
+    else:
+        if non_evidence:
+            keywords = {**keywords, "non_evidence": tuple(non_evidence)}
+        LearnOptions.from_kwargs(**keywords)  # a misspelt keyword is an error
+        opts = replace(options, **keywords) if keywords else options
     program = _program(mln)
     dbs = _databases(databases, program)
     if not dbs:
@@ -123,105 +138,25 @@ def _compile(program, dbs: list, opts: LearnOptions) -> list:
     return out
 
 
-# --- the learnwts command ------------------------------------------------------
-
-#: learnwts flag -> kind (see :func:`hmlv.infer.options.parse_alchemy_args`)
-LEARNWTS_FLAGS: dict[str, str] = {
-    "i": "str", "o": "str", "t": "str", "ne": "str", "g": "tog", "d": "tog", "dVP": "tog",
-    "dNewton": "tog", "dCG": "tog", "dNumIter": "int", "dLearningRate": "float",
-    "dMomentum": "float", "dNoPW": "tog", "cgLambda": "float", "cgMaxLambda": "float",
-    "cgMinLLChange": "float", "cgNoPrecond": "tog", "priorMean": "float",
-    "priorStdDev": "float", "noPrior": "tog", "noAddUnitClauses": "tog",
-    "multipleDatabases": "tog", "gMaxIter": "int", "gConvThresh": "float",
-    "gNoEqualPredWt": "tog", "seed": "int", "maxSteps": "int", "mwsMaxSteps": "int",
-    "dMaxSec": "float", "dMaxMin": "float", "dMaxHour": "float",
-    "-quiet": "flag", "-exact": "flag", "-vp-mcsat": "flag", "-samplesat": "flag",
-    "-last-iterate": "flag",
-}
+# --- training files -----------------------------------------------------------------
 
 
-def _split(value: str | None) -> list[str]:
-    return [part.strip() for part in (value or "").split(",") if part.strip()]
+def training_files(databases: Sequence[str], list_file: str | None = None) -> list[str]:
+    """The training ``.db`` paths of ``-t`` and of a ``-l`` file (one path per line).
 
-
-def options_from_flags(flags: dict) -> LearnOptions:
-    """The :class:`LearnOptions` of parsed ``learnwts`` flags (Alchemy's rules, spec f.1)."""
-    if flags.get("g") and flags.get("d"):
-        raise ConfigError("give either -g or -d, not both")
-    if flags.get("g"):
-        method = "pll"
-    elif flags.get("dVP"):
-        method = "vp"
-    elif flags.get("dNewton"):
-        method = "dn"
-    else:
-        method = "cg"       # -d is the default, CG its default method
-    values: dict[str, Any] = {"method": method, "non_evidence": tuple(_split(flags.get("ne")))}
-    table = {"dNumIter": "n_iter", "dLearningRate": "learning_rate", "dMomentum": "momentum",
-             "cgLambda": "cg_lambda", "cgMaxLambda": "cg_max_lambda",
-             "cgMinLLChange": "cg_min_ll_change", "priorMean": "prior_mean",
-             "gMaxIter": "g_max_iter", "gConvThresh": "g_conv_thresh",
-             "maxSteps": "max_steps", "mwsMaxSteps": "mws_max_steps"}
-    for flag, field in table.items():
-        if flag in flags:
-            values[field] = flags[flag]
-    if "priorStdDev" in flags and flags["priorStdDev"] > 0:
-        values["prior_std"] = flags["priorStdDev"]
-    values["per_weight"] = not flags.get("dNoPW", False)
-    values["cg_precondition"] = not flags.get("cgNoPrecond", False)
-    values["use_prior"] = not flags.get("noPrior", False)
-    values["add_unit_clauses"] = not flags.get("noAddUnitClauses", False)
-    values["multiple_databases"] = bool(flags.get("multipleDatabases", False))
-    values["g_equal_pred_weight"] = not flags.get("gNoEqualPredWt", False)
-    if flags.get("-exact"):
-        values["inference"] = "exact"
-    if flags.get("-vp-mcsat"):
-        values["vp_inference"] = "mcsat"
-    if flags.get("-samplesat"):
-        values["sampler"] = "samplesat"
-    if flags.get("-last-iterate"):
-        values["average_iterates"] = False
-    seconds = (flags.get("dMaxSec", 0.0) + 60.0 * flags.get("dMaxMin", 0.0)
-               + 3600.0 * flags.get("dMaxHour", 0.0))
-    if seconds > 0:
-        values["max_seconds"] = seconds
-    return LearnOptions(**values)
-
-
-@dataclass(frozen=True)
-class LearnwtsRun:
-    """What one ``learnwts`` run did (for the command's closing line)."""
-
-    output: str
-    result: LearnResult
-
-    def summary(self) -> str:
-        r = self.result
-        seconds = sum(r.timings.values())
-        return (f"{r.method}: {len(r.weights)} weights, {r.n_iter} iterations, {r.message}; "
-                f"wrote {self.output} in {seconds:.3g} s")
-
-
-def run_learnwts_command(flags: dict,
-                         progress: Callable[[IterationRecord], None] | None = None
-                         ) -> LearnwtsRun:
-    """Run ``learnwts`` from parsed flags: learn, then write ``-o`` (temp file + rename)."""
-    if not flags.get("i"):
-        raise ConfigError("learnwts needs an input .mln (-i)")
-    if not flags.get("o"):
-        raise ConfigError("learnwts needs an output .mln (-o)")
-    trains = _split(flags.get("t"))
-    if not trains:
-        raise ConfigError("no training database given (-t)")
-    opts = options_from_flags(flags)
-    inputs = _split(flags.get("i"))
-    if opts.discriminative and not opts.non_evidence:
-        raise ConfigError("discriminative learning (-d) needs the non-evidence predicates (-ne)")
-    from hmlv.lang.api import load_mln
-
-    program = load_mln(inputs[0])
-    result = learn(program, trains, method=opts.method, seed=flags.get("seed"),
-                   callback=progress,
-                   **{k: v for k, v in opts.__dict__.items() if k not in ("method",)})
-    write_learned_mln(flags["o"], result.models[0], result)
-    return LearnwtsRun(flags["o"], result)
+    Blank lines and ``//`` comments of the list file are skipped; a relative path
+    in it is read from the list file's folder.
+    """
+    out = list(databases)
+    if list_file:
+        try:
+            text = Path(list_file).read_text(encoding="utf-8")
+        except OSError as error:
+            raise InputError(f"cannot read database list '{list_file}': "
+                             f"{error.strerror}") from None
+        folder = Path(list_file).parent
+        for line in text.splitlines():
+            entry = line.split("//", 1)[0].strip()
+            if entry:
+                out.append(str(entry if Path(entry).is_absolute() else folder / entry))
+    return out

@@ -25,7 +25,7 @@ from hmlv.learn.result import IterationRecord, LearnResult
 from hmlv.learn.templates import TrainingWorld, ground_templates
 from hmlv.learn.weights import WeightMap, weight_map_of
 
-__all__ = ["learn_compiled", "build_networks"]
+__all__ = ["learn_compiled", "build_networks", "log_odds_start", "periodic_iteration"]
 
 
 def _check_aligned(models: Sequence[CompiledModel]) -> None:
@@ -104,6 +104,10 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
     prior = GaussianPrior.of(wmap.prior_mean, options.effective_prior_std, options.use_prior)
     timings["ground"] = time.perf_counter() - t0
     t1 = time.perf_counter()
+    if options.periodic_output:
+        callback = _periodic(callback, options, models, maps)
+    w0 = log_odds_start(worlds, maps) if options.init_log_odds and options.discriminative \
+        else None
     if options.method == "pll":
         predicates = set(options.non_evidence) or None
         objective = PseudoLikelihood(worlds, maps, prior, predicates,
@@ -117,7 +121,8 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
         if options.method == "vp" and options.vp_inference == "map":
             engine = _Summed([MapEngine(n, rng, options.mws_max_steps) for n in nets])
             out = optimize.voted_perceptron(
-                engine.map_counts, train, prior, n_iter=options.n_iter,
+                _map_counts(engine, options.mws_subsequent_steps), train, prior,
+                n_iter=options.n_iter, w0=w0,
                 learning_rate=options.learning_rate, per_weight=options.per_weight,
                 rescale_counts=sum(n.total_train_counts for n in nets),
                 momentum=options.momentum, callback=callback,
@@ -130,7 +135,7 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
                     learning_rate=options.learning_rate, per_weight=options.per_weight,
                     rescale_counts=sum(n.total_train_counts for n in nets),
                     momentum=options.momentum, average=False, callback=callback,
-                    max_seconds=options.max_seconds)
+                    max_seconds=options.max_seconds, w0=w0)
             else:
                 solver = (optimize.diagonal_newton if options.method == "dn"
                           else optimize.scaled_conjugate_gradient)
@@ -139,11 +144,68 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
                              min_ll_change=options.cg_min_ll_change,
                              precondition=options.cg_precondition, callback=callback,
                              max_seconds=options.max_seconds,
-                             average=options.averages_iterates)
+                             average=options.averages_iterates, w0=w0)
     timings["learn"] = time.perf_counter() - t1
     clause_weights = tuple(m.clause_weights(out.weights) for m in maps)
     return LearnResult(options.method, out.weights, out.success, out.n_iter, out.message,
                        out.history, clause_weights, tuple(models), timings)
+
+
+def log_odds_start(worlds: Sequence[TrainingWorld], maps: Sequence[WeightMap]) -> np.ndarray:
+    """``-dInitWithLogOdds``: each weight's start, the log odds of its clauses' groundings
+    being true in the training worlds, ``log((true + 1) / (false + 1))``, signed as the
+    clause's coefficient (a weight stored on the negated clause starts negated)."""
+    n_weights = maps[0].n_weights
+    true = np.zeros(n_weights)
+    total = np.zeros(n_weights)
+    for world, wmap in zip(worlds, maps, strict=True):
+        learned = np.flatnonzero(wmap.index >= 0)
+        counts = world.clause_true_counts()
+        sizes = np.array([g.n_groundings for g in world.groundings], dtype=np.float64)
+        np.add.at(true, wmap.index[learned], counts[learned])
+        np.add.at(total, wmap.index[learned], sizes[learned])
+    sign = np.ones(n_weights)
+    learned = np.flatnonzero(maps[0].index >= 0)
+    sign[maps[0].index[learned][::-1]] = np.sign(maps[0].coef[learned][::-1])
+    return sign * np.log((true + 1.0) / (total - true + 1.0))
+
+
+def _map_counts(engine: _Summed, subsequent: int | None):
+    """The voted perceptron's MAP counts; from the second call on with ``subsequent``
+    MaxWalkSAT flips (``-dMwsMaxSubsequentSteps``) when given."""
+    def counts(w: np.ndarray) -> np.ndarray:
+        out = engine.map_counts(w)
+        if subsequent is not None:
+            for part in engine.engines:
+                part.max_steps = int(subsequent)
+        return out
+
+    return counts
+
+
+def periodic_iteration(iteration: int) -> bool:
+    """Whether ``-periodic`` writes after ``iteration``: 1, 2, 5, 10, 20, 50, 100, ..."""
+    while iteration >= 10 and iteration % 10 == 0:
+        iteration //= 10
+    return iteration in (1, 2, 5)
+
+
+def _periodic(callback, options: LearnOptions, models, maps):
+    """The callback that also writes ``PATH.<iteration>`` on ``-periodic``'s schedule."""
+    from hmlv.learn.writer import write_learned_mln
+
+    def on_iteration(record: IterationRecord) -> None:
+        if callback is not None:
+            callback(record)
+        if record.weights is None or not periodic_iteration(record.iteration):
+            return
+        clause_weights = tuple(m.clause_weights(record.weights) for m in maps)
+        snapshot = LearnResult(options.method, record.weights, False, record.iteration,
+                               f"after iteration {record.iteration}", (), clause_weights,
+                               tuple(models), {})
+        write_learned_mln(f"{options.periodic_output}.{record.iteration}", models[0], snapshot)
+
+    return on_iteration
 
 
 #: WalkSAT flips allowed for the jump of each ``sampler="samplesat"`` step

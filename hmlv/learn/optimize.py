@@ -73,7 +73,7 @@ def lbfgs(evaluate: Callable[[np.ndarray], Evaluation], w0: np.ndarray, *,
     def on_iter(wk):
         ev = last["ev"] if np.array_equal(wk, last.get("w")) else evaluate(wk)
         record = IterationRecord(len(history) + 1, float(ev.value),
-                                 float(np.linalg.norm(ev.gradient)))
+                                 float(np.linalg.norm(ev.gradient)), np.array(wk, copy=True))
         _emit(history, callback, record)
 
     if len(w0) == 0:
@@ -96,7 +96,7 @@ def voted_perceptron(map_counts: Callable[[np.ndarray], np.ndarray], train: np.n
                      per_weight: bool = True, rescale_counts: np.ndarray | None = None,
                      momentum: float = 0.0, average: bool = True,
                      callback: Callback | None = None, max_seconds: float = 0.0,
-                     trace: list | None = None) -> OptimOutcome:
+                     trace: list | None = None, w0: np.ndarray | None = None) -> OptimOutcome:
     """Voted perceptron (Collins 2002; Singla & Domingos 2005) on MAP counts.
 
     Each iteration moves ``w`` by ``learning_rate`` times the training counts
@@ -104,10 +104,10 @@ def voted_perceptron(map_counts: Callable[[np.ndarray], np.ndarray], train: np.n
     weight by the weight's training count when ``per_weight``; the result is
     the average of the iterates (the last iterate when ``average`` is false,
     as Alchemy does under MC-SAT).  ``trace``, when given, receives each
-    iteration's MAP counts.
+    iteration's MAP counts; ``w0`` is the start (zeros by default).
     """
     k = len(train)
-    w = np.zeros(k)
+    w = np.zeros(k) if w0 is None else np.array(w0, dtype=np.float64)
     mean_w = np.zeros(k)
     change = np.zeros(k)
     scale = np.ones(k)
@@ -127,7 +127,8 @@ def voted_perceptron(map_counts: Callable[[np.ndarray], np.ndarray], train: np.n
         if trace is not None:
             trace.append(counts_map)
         grad = (counts_map - train) * scale + prior.gradient(w)
-        _emit(history, callback, IterationRecord(it, float("nan"), float(np.linalg.norm(grad))))
+        _emit(history, callback,
+              IterationRecord(it, float("nan"), float(np.linalg.norm(grad)), w.copy()))
         change = -learning_rate * grad + momentum * change
         w = w + change
         mean_w = ((it - 1) * mean_w + w) / it
@@ -139,8 +140,9 @@ def diagonal_newton(stats_fn: Callable[[np.ndarray], CountStats], train: np.ndar
     """Diagonal Newton: direction ``-g / diag(H)``, trust-region step length.
 
     Keyword arguments: ``n_iter``, ``cg_lambda``, ``max_lambda``, ``min_ll_change``,
-    ``precondition``, ``max_backtracks``, ``callback``, ``max_seconds``, ``trace``
-    and ``average`` (return the mean of the second half of the iterates).
+    ``precondition``, ``max_backtracks``, ``callback``, ``max_seconds``, ``trace``,
+    ``average`` (return the mean of the second half of the iterates) and ``w0``
+    (the start; zeros by default).
     """
     return _second_order("dn", stats_fn, train, prior, **kwargs)
 
@@ -159,10 +161,10 @@ def _second_order(method: str, stats_fn, train: np.ndarray, prior: GaussianPrior
                   min_ll_change: float = 1e-5, precondition: bool = True,
                   max_backtracks: int = 1000, callback: Callback | None = None,
                   max_seconds: float = 0.0, trace: list | None = None,
-                  average: bool = False) -> OptimOutcome:
+                  average: bool = False, w0: np.ndarray | None = None) -> OptimOutcome:
     k = len(train)
     iterates: list[np.ndarray] = []
-    w = np.zeros(k)
+    w = np.zeros(k) if w0 is None else np.array(w0, dtype=np.float64)
     old_w = np.zeros(k)
     old_g = np.zeros(k)
     old_d = np.zeros(k)
@@ -206,7 +208,8 @@ def _second_order(method: str, stats_fn, train: np.ndarray, prior: GaussianPrior
             backtracked = False
             n_backtracks = 0
         value = -stats.log_likelihood + prior.loss(w)
-        _emit(history, callback, IterationRecord(it, float(value), float(np.linalg.norm(g))))
+        _emit(history, callback,
+              IterationRecord(it, float(value), float(np.linalg.norm(g)), w.copy()))
         iterates.append(w.copy())
         variance = stats.var + prior.precision()
         variance = np.where(variance > 0, variance, 1.0)

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 from hmlv.errors import ConfigError, did_you_mean
+from hmlv.infer.options import INFER_TABLE, Flag, flag_table
 
-__all__ = ["METHODS", "SAMPLERS", "LearnOptions", "DEFAULT_SEED"]
+__all__ = ["METHODS", "SAMPLERS", "LearnOptions", "DEFAULT_SEED", "LEARNWTS_TABLE",
+           "options_from_flags", "infer_notes", "learning_seed"]
 
 #: hmlv method name -> Alchemy flag
 METHODS = {"pll": "-g", "vp": "-dVP", "dn": "-dNewton", "cg": "-dCG"}
@@ -89,6 +92,16 @@ class LearnOptions:
         with).  ``None`` (default): on for ``sampler="persistent"`` under
         MC-SAT, off for ``sampler="samplesat"`` (Alchemy returns the last
         iterate) and for exact inference (no noise to cancel).
+    init_log_odds : bool
+        ``-dInitWithLogOdds``: discriminative learning starts each weight at the
+        log odds of its clauses' true groundings in the training data,
+        ``log((true + 1) / (false + 1))``, instead of 0.
+    mws_subsequent_steps : int or None
+        ``-dMwsMaxSubsequentSteps``: MaxWalkSAT flips of the voted perceptron's
+        MAP counts from its second iteration on (``None``: ``mws_max_steps``).
+    periodic_output : str or None
+        ``-periodic``: write the model learned so far to ``PATH.<iteration>``
+        after iterations 1, 2, 5, 10, 20, 50, 100, ...
     """
 
     method: str = "cg"
@@ -117,6 +130,9 @@ class LearnOptions:
     sampler: str = "persistent"
     pair_moves: float = 0.25
     average_iterates: bool | None = None
+    init_log_odds: bool = False
+    mws_subsequent_steps: int | None = None
+    periodic_output: str | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -138,6 +154,8 @@ class LearnOptions:
             raise ConfigError(f"unknown sampler '{self.sampler}'"
                               f"{did_you_mean(self.sampler, SAMPLERS)}; expected one of "
                               f"{', '.join(SAMPLERS)}")
+        if self.mws_subsequent_steps is not None and self.mws_subsequent_steps < 1:
+            raise ConfigError("dMwsMaxSubsequentSteps must be at least 1")
         if not self.pair_moves >= 0:
             raise ConfigError("pair_moves must be >= 0")
         object.__setattr__(self, "non_evidence", tuple(self.non_evidence))
@@ -168,3 +186,205 @@ class LearnOptions:
             if key not in names:
                 raise ConfigError(f"unknown learning option '{key}'{did_you_mean(key, names)}")
         return cls(**kwargs)
+
+
+# --- the learnwts command's flags ----------------------------------------------
+
+_CLOSED = "training databases are closed world already: atoms not in them are false"
+_INNER_MWS = "the MAP counts of -dVP come from hmlv's MaxWalkSAT with its defaults"
+_INNER_MCSAT = ("hmlv's learning estimates counts with its own MC-SAT chains (persistent, or "
+                "--samplesat); these SampleSAT settings are inference's")
+_CHAINS = "the learner's chains continue from one iteration to the next (no burn-in to set)"
+
+
+def _from_infer(name: str, unused: str) -> Flag:
+    """An infer flag that learnwts accepts (Alchemy embeds it in -infer), with a note."""
+    row = INFER_TABLE[name]
+    return Flag(name, row.kind, row.help, unused)
+
+
+#: ``hmlv learnwts``'s flags: Alchemy's (its usage text) and hmlv's own (two dashes)
+LEARNWTS_TABLE: dict[str, Flag] = flag_table(
+    Flag("i", "str", "input .mln file (formulas without a weight are learned)"),
+    Flag("o", "str", "output .mln file with the learned weights"),
+    Flag("t", "str", "comma-separated training .db files"),
+    Flag("l", "str", "a file listing training .db files, one per line (added to -t)"),
+    Flag("ne", "str", "non-evidence (query) predicates, comma-separated"),
+    Flag("g", "tog", "generative learning (pseudo-likelihood, L-BFGS-B)"),
+    Flag("d", "tog", "discriminative learning (the default)"),
+    Flag("dVP", "tog", "discriminative: voted perceptron"),
+    Flag("dNewton", "tog", "discriminative: diagonal Newton"),
+    Flag("dCG", "tog", "discriminative: scaled conjugate gradient (the default)"),
+    Flag("infer", "str", "inference settings of -d, in infer's syntax (\"-ms -maxSteps 200\"); "
+         "hmlv reads -maxSteps, -mwsMaxSteps, -seed, -m/-a (MAP counts) and -ms (MC-SAT)"),
+    Flag("cw", "str", "closed-world predicates", _CLOSED),
+    Flag("ow", "str", "open-world predicates", "hmlv's training databases are complete: no "
+         "atom of a training database is unknown (no -withEM)"),
+    Flag("queryEvidence", "tog", "query atoms not in the database are false", _CLOSED),
+    Flag("withEM", "tog", "EM over missing truth values", "hmlv's training databases are "
+         "complete: missing atoms are false, as without -withEM in Alchemy"),
+    Flag("noAddUnitClauses", "tog", "no unit clause per predicate"),
+    Flag("multipleDatabases", "tog", "each .db file is its own domain"),
+    Flag("periodic", "tog", "write OUT.<n> after iterations 1, 2, 5, 10, 20, 50, ..."),
+    Flag("dNumIter", "int", "discriminative iterations (100)"),
+    Flag("dMaxSec", "float", "time limit of learning in seconds"),
+    Flag("dMaxMin", "float", "time limit of learning in minutes"),
+    Flag("dMaxHour", "float", "time limit of learning in hours"),
+    Flag("dLearningRate", "float", "voted perceptron's learning rate (0.001)"),
+    Flag("dMomentum", "float", "voted perceptron's momentum (0)"),
+    Flag("dNoPW", "tog", "voted perceptron without per-weight learning rates"),
+    Flag("dInitWithLogOdds", "tog", "discriminative: start weights at their clauses' log odds"),
+    Flag("dMwsMaxSubsequentSteps", "int", "voted perceptron: MaxWalkSAT flips from the second "
+         "iteration on"),
+    Flag("cgLambda", "float", "CG: starting step-size limit (100)"),
+    Flag("cgMaxLambda", "float", "CG: largest step-size limit"),
+    Flag("cgMinLLChange", "float", "CG: smallest likelihood change to go on (1e-5)"),
+    Flag("cgNoPrecond", "tog", "CG without the diagonal preconditioner"),
+    Flag("gMaxIter", "int", "generative: L-BFGS-B iterations (10000)"),
+    Flag("gConvThresh", "float", "generative: relative change that stops L-BFGS-B (1e-5)"),
+    Flag("gNoEqualPredWt", "tog", "generative: predicates not weighted equally"),
+    Flag("noPrior", "tog", "no Gaussian prior on the weights"),
+    Flag("priorMean", "float", "prior mean of formulas without a weight (0)"),
+    Flag("priorStdDev", "float", "prior standard deviation (2 discriminative, 100 generative)"),
+    Flag("seed", "int", "random seed (2350877)"),
+    Flag("maxSteps", "int", "MC-SAT samples per discriminative iteration"),
+    Flag("mwsMaxSteps", "int", "MaxWalkSAT flips of the voted perceptron's MAP counts"),
+    Flag("m", "tog", "(with -dVP) MAP counts, hmlv's default for -dVP"),
+    Flag("a", "tog", "(with -dVP) MAP counts, as -m"),
+    Flag("ms", "tog", "(with -dVP) MC-SAT expected counts, as --vp-mcsat"),
+    _from_infer("p", "hmlv's learning estimates counts by MC-SAT or MAP, not Gibbs"),
+    _from_infer("simtp", "hmlv's learning estimates counts by MC-SAT or MAP"),
+    _from_infer("lazy", "hmlv grounds the training world whole (flat arrays)"),
+    _from_infer("lazyNoApprox", "hmlv grounds the training world whole (flat arrays)"),
+    _from_infer("memLimit", "the training world is ground whole, unpruned; its size is the "
+                "database's, not a choice"),
+    _from_infer("tries", _INNER_MWS),
+    _from_infer("targetWt", _INNER_MWS),
+    Flag("hard", "tog", "MaxWalkSAT never breaks a hard clause", "hmlv's MaxWalkSAT never "
+         "breaks hard clauses in learning already"),
+    _from_infer("breakHardClauses", _INNER_MWS),
+    _from_infer("heuristic", _INNER_MWS),
+    _from_infer("tabuLength", _INNER_MWS),
+    _from_infer("lazyLowState", _INNER_MWS),
+    _from_infer("burnMinSteps", _CHAINS),
+    _from_infer("burnMaxSteps", _CHAINS),
+    _from_infer("minSteps", _CHAINS),
+    _from_infer("maxSeconds", "learning's time limit is -dMaxSec / -dMaxMin / -dMaxHour"),
+    _from_infer("subInterval", "for simulated tempering, which hmlv does not run"),
+    _from_infer("numRuns", "for simulated tempering, which hmlv does not run"),
+    _from_infer("numSwap", "for simulated tempering, which hmlv does not run"),
+    _from_infer("numSolutions", _INNER_MCSAT),
+    _from_infer("saRatio", _INNER_MCSAT),
+    _from_infer("saTemperature", _INNER_MCSAT),
+    _from_infer("lateSa", _INNER_MCSAT),
+    _from_infer("numChains", "for Gibbs sampling, which learning does not use"),
+    _from_infer("delta", "for Gibbs sampling, which learning does not use"),
+    _from_infer("epsilonError", "for Gibbs sampling, which learning does not use"),
+    _from_infer("fracConverged", "for Gibbs sampling, which learning does not use"),
+    _from_infer("walksatType", "for Gibbs sampling, which learning does not use"),
+    _from_infer("samplesPerTest", "for Gibbs sampling, which learning does not use"),
+    Flag("lvg", "tog", "lifted blocked Gibbs sampling", "hmlv's learning estimates counts by "
+         "MC-SAT or MAP"),
+    Flag("ic", "str", "cluster file of -lvg", "only lifted blocked Gibbs (-lvg) reads it"),
+    Flag("-exact", "flag", "hmlv: exact expectations instead of MC-SAT (small networks)"),
+    Flag("-vp-mcsat", "flag", "hmlv: -dVP on MC-SAT counts (as Alchemy's -dVP) not MAP counts"),
+    Flag("-samplesat", "flag", "hmlv: -dCG/-dNewton with Alchemy's per-iteration SampleSAT "
+         "MC-SAT instead of persistent chains"),
+    Flag("-last-iterate", "flag", "hmlv: -dCG/-dNewton return their last iterate, as Alchemy"),
+    Flag("-quiet", "flag", "hmlv: no progress"),
+)
+
+
+def _split(value: str | None) -> list[str]:
+    return [part.strip() for part in (value or "").split(",") if part.strip()]
+
+
+#: learnwts flag -> LearnOptions field (numbers copied as given)
+_VALUE_FIELDS = {"dNumIter": "n_iter", "dLearningRate": "learning_rate",
+                 "dMomentum": "momentum", "cgLambda": "cg_lambda",
+                 "cgMaxLambda": "cg_max_lambda", "cgMinLLChange": "cg_min_ll_change",
+                 "priorMean": "prior_mean", "gMaxIter": "g_max_iter",
+                 "gConvThresh": "g_conv_thresh", "maxSteps": "max_steps",
+                 "mwsMaxSteps": "mws_max_steps",
+                 "dMwsMaxSubsequentSteps": "mws_subsequent_steps"}
+
+
+def _embedded_infer(text: str) -> tuple[dict[str, Any], list[str]]:
+    """The learning settings in ``-infer "..."`` (infer's flag syntax), and notes."""
+    from hmlv.infer.options import parse_alchemy_args
+
+    inner = parse_alchemy_args(text.split(), INFER_TABLE)
+    values: dict[str, Any] = {}
+    for flag in ("maxSteps", "mwsMaxSteps", "seed"):
+        if flag in inner:
+            values[flag] = inner[flag]
+    for flag in ("m", "a", "ms"):
+        if inner.get(flag):
+            values[flag] = True
+    ignored = sorted(set(inner) - set(values) - {"m", "a", "ms"})
+    notes = [f"-infer: {' '.join('-' + f for f in ignored)}: not used by hmlv's learning"] \
+        if ignored else []
+    return values, notes
+
+
+def infer_notes(flags: dict[str, Any]) -> list[str]:
+    """Notes on the flags inside ``-infer "..."`` that hmlv's learning does not use."""
+    return _embedded_infer(flags["infer"])[1] if flags.get("infer") else []
+
+
+def learning_seed(flags: dict[str, Any]) -> int | None:
+    """``-seed``, or the ``-seed`` inside ``-infer "..."``, or None (the default seed)."""
+    if flags.get("seed") is not None:
+        return flags["seed"]
+    return _embedded_infer(flags["infer"])[0].get("seed") if flags.get("infer") else None
+
+
+def options_from_flags(flags: dict[str, Any]) -> LearnOptions:
+    """The :class:`LearnOptions` of parsed ``learnwts`` flags (Alchemy's rules).
+
+    ``flags`` maps flag names (without the dash) to values; ``-infer``'s text is
+    read with infer's syntax and its ``-maxSteps``/``-mwsMaxSteps``/``-m``/
+    ``-a``/``-ms`` apply unless given directly.  The seed is not a learning
+    option (:func:`learning_seed`).
+    """
+    flags = {k: v for k, v in flags.items() if v is not None}
+    if flags.get("infer"):
+        flags = {**_embedded_infer(flags["infer"])[0], **flags}
+    if flags.get("g") and flags.get("d"):
+        raise ConfigError("give either -g or -d, not both")
+    if flags.get("g"):
+        method = "pll"
+    elif flags.get("dVP"):
+        method = "vp"
+    elif flags.get("dNewton"):
+        method = "dn"
+    else:
+        method = "cg"       # -d is the default, CG its default method
+    values: dict[str, Any] = {"method": method, "non_evidence": tuple(_split(flags.get("ne")))}
+    for flag, field in _VALUE_FIELDS.items():
+        if flag in flags:
+            values[field] = flags[flag]
+    if "priorStdDev" in flags and flags["priorStdDev"] > 0:
+        values["prior_std"] = flags["priorStdDev"]
+    values["per_weight"] = not flags.get("dNoPW", False)
+    values["cg_precondition"] = not flags.get("cgNoPrecond", False)
+    values["use_prior"] = not flags.get("noPrior", False)
+    values["add_unit_clauses"] = not flags.get("noAddUnitClauses", False)
+    values["multiple_databases"] = bool(flags.get("multipleDatabases", False))
+    values["g_equal_pred_weight"] = not flags.get("gNoEqualPredWt", False)
+    values["init_log_odds"] = bool(flags.get("dInitWithLogOdds", False))
+    if flags.get("periodic") and flags.get("o"):
+        values["periodic_output"] = flags["o"]
+    if flags.get("-exact"):
+        values["inference"] = "exact"
+    if flags.get("-vp-mcsat") or (flags.get("ms") and not (flags.get("m") or flags.get("a"))):
+        values["vp_inference"] = "mcsat"
+    if flags.get("-samplesat"):
+        values["sampler"] = "samplesat"
+    if flags.get("-last-iterate"):
+        values["average_iterates"] = False
+    seconds = (max(flags.get("dMaxSec", 0.0), 0.0) + 60.0 * max(flags.get("dMaxMin", 0.0), 0.0)
+               + 3600.0 * max(flags.get("dMaxHour", 0.0), 0.0))
+    if seconds > 0:
+        values["max_seconds"] = seconds
+    return LearnOptions(**values)

@@ -11,11 +11,13 @@ __all__ = ["IterationRecord", "LearnResult"]
 
 @dataclass(frozen=True)
 class IterationRecord:
-    """One optimiser iteration: the loss (``nan`` when only estimated) and the gradient norm."""
+    """One optimiser iteration: the loss (``nan`` when only estimated), the gradient norm,
+    and the weights the iteration evaluated (``None`` when not recorded)."""
 
     iteration: int
     objective: float
     grad_norm: float
+    weights: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)

@@ -22,8 +22,8 @@ import pytest
 from click.testing import CliRunner
 from conftest import SHARED
 
-from hmlv.cli import main
-from hmlv.infer.api import infer_network, load_model, run_infer_command
+from hmlv.cli import main, run_infer_command
+from hmlv.infer.api import infer_network, load_model
 from hmlv.infer.options import parse_alchemy_args
 
 COMPAT = SHARED / "compat"
@@ -60,7 +60,7 @@ def run_case(case: str, method_flags: list[str], tmp_path: Path, monkeypatch):
     out = tmp_path / "out.result"
     args = ["-i", "prog.mln", "-e", "ev.db", "-r", str(out)]
     args += (folder / "cmd.txt").read_text().split() + method_flags
-    run = run_infer_command(parse_alchemy_args(args))
+    run = run_infer_command(args)
     return run, read_result(out)
 
 

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from hmlv.infer.api import run_infer_command
-from hmlv.infer.options import parse_alchemy_args
+from hmlv.cli import run_infer_command
 
 
 def _run(tmp_path: Path, mln: str, db: str, *flags: str, name: str = "prog"):
@@ -21,7 +20,7 @@ def _run(tmp_path: Path, mln: str, db: str, *flags: str, name: str = "prog"):
     out = tmp_path / f"{name}.result"
     args = ["-i", str(tmp_path / f"{name}.mln"), "-e", str(tmp_path / f"{name}.db"),
             "-r", str(out), *flags]
-    run = run_infer_command(parse_alchemy_args(args))
+    run = run_infer_command(args)
     return run, out.read_text().splitlines()
 
 
