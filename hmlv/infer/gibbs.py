@@ -15,8 +15,12 @@ which it was true (raw, not smoothed).
 
 The inner loops are numba kernels (:mod:`hmlv.infer._gibbs_kernels`) seeded
 from ``rng``, so a run is deterministic for a given generator state.
-Alchemy's optional convergence tests (``-testConvergence``, off by default)
-are not implemented: burn-in and sampling always run their full length.
+With ``test_convergence`` (Alchemy's ``-testConvergence``, off by default) a
+chain stops sampling once, after ``min_steps`` sweeps, a fraction
+``frac_converged`` of its variables' estimates is within ``epsilon_error``
+with probability ``1 - delta`` (:func:`converged_fraction`), tested every
+``samples_per_test`` sweeps; each chain is tested on its own counts (hmlv runs
+the chains one after the other), and burn-in always runs ``burn_max_steps``.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from hmlv.infer import _gibbs_kernels as kernels
 from hmlv.infer._common import formula_var_lits
 from hmlv.infer.result import InferenceResult
 
-__all__ = ["Options", "run", "alchemy_hard_weight", "INITS"]
+__all__ = ["Options", "run", "alchemy_hard_weight", "converged_fraction", "INITS"]
 
 #: ways to start a chain
 INITS = ("maxwalksat", "walksat")
@@ -65,6 +69,16 @@ class Options:
         a short run is enough for a starting point and keeps small problems fast.
     init_noise : float
         Probability of a random (rather than greedy) flip in the repairing walk.
+    test_convergence : bool
+        ``-testConvergence``: a chain stops sampling, after at least
+        ``min_steps`` counted sweeps, at the first multiple of
+        ``samples_per_test`` where a fraction ``frac_converged`` of the
+        variables has converged (see :func:`converged_fraction`).
+    min_steps : int
+        ``-minSteps``: fewest counted sweeps per chain before the test may stop
+        it (-1, Alchemy's default: no minimum).
+    delta, epsilon_error, frac_converged : float
+        ``-delta`` (0.05), ``-epsilonError`` (0.01), ``-fracConverged`` (0.95).
     """
 
     num_chains: int = 10
@@ -76,6 +90,11 @@ class Options:
     init: str = "maxwalksat"
     init_max_flips: int = 10_000
     init_noise: float = 0.5
+    test_convergence: bool = False
+    min_steps: int = -1
+    delta: float = 0.05
+    epsilon_error: float = 0.01
+    frac_converged: float = 0.95
 
 
 def alchemy_hard_weight(network: GroundNetwork) -> float:
@@ -91,6 +110,38 @@ def _maxwalksat_start(network: GroundNetwork, options: Options,
     result = maxwalksat.run(network, None, maxwalksat.Options(max_steps=options.init_max_flips),
                             rng)
     return np.asarray(result.state, dtype=np.int8)
+
+
+def converged_fraction(counts: np.ndarray, n_samples: int, delta: float,
+                       epsilon_error: float) -> float:
+    """Fraction of variables whose estimate ``p = counts / n_samples`` has converged.
+
+    A variable has converged when the half-width of the two-sided ``1 - delta``
+    normal confidence interval of its probability, ``z sqrt(p (1 - p) / n)``, is
+    at most ``epsilon_error * max(p, 1 - p)`` (a fractional error of the more
+    likely value, so that a variable never seen true converges too).
+    """
+    if not len(counts) or n_samples <= 0:
+        return 1.0
+    from statistics import NormalDist
+
+    z = NormalDist().inv_cdf(1.0 - delta / 2.0)
+    p = counts / float(n_samples)
+    half_width = z * np.sqrt(p * (1.0 - p) / n_samples)
+    return float(np.mean(half_width <= epsilon_error * np.maximum(p, 1.0 - p)))
+
+
+def _chain_converged(chain_counts: np.ndarray, n_samples: int, options: Options) -> bool:
+    if n_samples < options.min_steps:
+        return False
+    fraction = converged_fraction(chain_counts, n_samples, options.delta,
+                                  options.epsilon_error)
+    return fraction >= options.frac_converged
+
+
+def _sweeps_text(counted: list[int]) -> str:
+    low, high = min(counted), max(counted)
+    return str(low) if low == high else f"{low}..{high} (converged)"
 
 
 def _round_up(steps: int, multiple: int) -> int:
@@ -110,6 +161,9 @@ def _check(options: Options) -> None:
                           f"'{options.init}'{did_you_mean(options.init, INITS)}")
     if not 0.0 <= options.init_noise <= 1.0:
         raise ConfigError(f"option init_noise must be in [0, 1], got {options.init_noise}")
+    for name in ("delta", "epsilon_error", "frac_converged"):
+        if not 0.0 < getattr(options, name) <= 1.0:
+            raise ConfigError(f"option {name} must be in (0, 1], got {getattr(options, name)}")
 
 
 def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | None = None,
@@ -171,6 +225,7 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     total = options.num_chains * per_chain
     chunk = per_chain if progress is None else max(1, total // 100)
     broken = []
+    counted: list[int] = []
     done = 0
     for _chain in range(options.num_chains):
         if options.init == "maxwalksat":
@@ -182,17 +237,26 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
                 x, nsat, lit_ptr, lits, occ_ptr, occ, weight, hard, block_ptr, block_vars,
                 var_block, int(options.init_max_flips), float(options.init_noise))))
         swept = 0
+        start_counts = counts.copy() if options.test_convergence else None
         while swept < per_chain:
             counting = swept >= burn
             limit = per_chain if counting else burn
             steps = min(chunk, limit - swept)
+            if counting and start_counts is not None:
+                # stop at test points only: the next multiple of samples_per_test
+                steps = min(steps, options.samples_per_test
+                            - (swept - burn) % options.samples_per_test)
             kernels.sweeps(steps, counting, x, nsat, occ_ptr, occ, weight, block_ptr,
                            block_vars, var_block, counts, f_ptr, f_lits, f_counts)
             swept += steps
             done += steps
             if progress is not None:
                 progress(done, total)
-    n_samples = float(options.num_chains * n_steps)
+            if counting and start_counts is not None and _chain_converged(
+                    counts - start_counts, swept - burn, options):
+                break
+        counted.append(swept - burn)
+    n_samples = float(sum(counted))
     marginals = counts / n_samples
     free = np.array([0.5 ** n_free for _, n_free in formulas])
     formula_probabilities = tuple(float(p) for p in f_counts / n_samples * free)
@@ -202,10 +266,11 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
         marginals=marginals,
         state=None,
         converged=True,
-        n_iter=n_steps,
+        n_iter=max(counted),
         message=(f"Gibbs sampling: {options.num_chains} chains x ({burn} burn-in + "
-                 f"{n_steps}) sweeps"),
+                 f"{_sweeps_text(counted)}) sweeps"),
         timings={"infer": elapsed},
         formula_probabilities=formula_probabilities,
-        extra={"hard_weight": hard_weight, "init_hard_broken": tuple(broken)},
+        extra={"hard_weight": hard_weight, "init_hard_broken": tuple(broken),
+               "sweeps_per_chain": tuple(counted)},
     )

@@ -42,6 +42,11 @@ FLAG_FIELDS: dict[str, tuple[str, ...]] = {
     "convIterations": ("conv_iterations",),
     "damping": ("damping",),
     "samplesPerTest": ("samples_per_test",),
+    "testConvergence": ("test_convergence",),
+    "minSteps": ("min_steps",),
+    "delta": ("delta",),
+    "epsilonError": ("epsilon_error",),
+    "fracConverged": ("frac_converged",),
     "lncIter": ("max_rounds",),
 }
 
@@ -135,9 +140,6 @@ _LAZY = "hmlv grounds the whole network at once (in flat arrays, pruned to the q
 _HYPERCUBE = "hypercube lifting: hmlv lifts by colour passing on the ground network (-lifted)"
 _TEMPERING = "for simulated tempering (-simtp), which hmlv replaces by Gibbs sampling"
 _HYBRID = "for hybrid MLNs (continuous variables), which hmlv's language does not have"
-_NO_GIBBS_TEST = ("hmlv's Gibbs sampler always runs all -burnMaxSteps and -maxSteps sweeps "
-                  "(no convergence test; off in Alchemy too unless -testConvergence)")
-
 #: ``hmlv infer``'s flags: Alchemy's (its usage text) and hmlv's own (two dashes)
 INFER_TABLE: dict[str, Flag] = flag_table(
     Flag("i", "str", "comma-separated input .mln files"),
@@ -185,8 +187,8 @@ INFER_TABLE: dict[str, Flag] = flag_table(
          "best state in one array; the answer is the same"),
     Flag("burnMinSteps", "int", "MCMC: fewest burn-in steps"),
     Flag("burnMaxSteps", "int", "MCMC: burn-in steps (100)"),
-    Flag("minSteps", "int", "MCMC: fewest samples before a convergence test may stop sampling",
-         _NO_GIBBS_TEST),
+    Flag("minSteps", "int", "Gibbs: fewest samples per chain before -testConvergence may stop "
+         "it"),
     Flag("maxSteps", "int", "MCMC samples / BP iterations (1000)"),
     Flag("maxSeconds", "float", "MC-SAT: stop sampling after this many seconds"),
     Flag("subInterval", "int", "tempering swap interval", _TEMPERING),
@@ -207,15 +209,12 @@ INFER_TABLE: dict[str, Flag] = flag_table(
     Flag("saTemperature", "int", "MC-SAT: SampleSAT's annealing temperature (/100)"),
     Flag("lateSa", "tog", "MC-SAT: annealing only once a solution is found (on; toggles off)"),
     Flag("numChains", "int", "Gibbs: chains (10)"),
-    Flag("delta", "float", "Gibbs: allowed probability of exceeding -epsilonError",
-         _NO_GIBBS_TEST),
-    Flag("epsilonError", "float", "Gibbs: fractional error of a converged probability",
-         _NO_GIBBS_TEST),
-    Flag("fracConverged", "float", "Gibbs: fraction of atoms that must converge (0.95)",
-         _NO_GIBBS_TEST),
+    Flag("delta", "float", "Gibbs: allowed probability of exceeding -epsilonError (0.05)"),
+    Flag("epsilonError", "float", "Gibbs: fractional error of a converged probability (0.01)"),
+    Flag("fracConverged", "float", "Gibbs: fraction of atoms that must converge (0.95)"),
     Flag("walksatType", "int", "Gibbs start: 1 MaxWalkSAT (default), 0 random"),
-    Flag("testConvergence", "tog", "Gibbs: stop once -fracConverged atoms have converged",
-         _NO_GIBBS_TEST),
+    Flag("testConvergence", "tog", "Gibbs: a chain stops once -fracConverged of its atoms "
+         "have converged"),
     Flag("samplesPerTest", "int", "Gibbs: samples between convergence tests (100)"),
     Flag("-damping", "float", "hmlv: BP damping in [0, 1) (0, Alchemy's, means none)"),
     Flag("-no-prune", "flag", "hmlv: keep the whole network (no query-relevant pruning)"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -106,45 +107,10 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
     t1 = time.perf_counter()
     if options.periodic_output:
         callback = _periodic(callback, options, models, maps)
-    w0 = log_odds_start(worlds, maps) if options.init_log_odds and options.discriminative \
-        else None
-    if options.method == "pll":
-        predicates = set(options.non_evidence) or None
-        objective = PseudoLikelihood(worlds, maps, prior, predicates,
-                                     options.g_equal_pred_weight)
-        out = optimize.lbfgs(objective.evaluate, np.zeros(wmap.n_weights),
-                             max_iter=options.g_max_iter, conv_thresh=options.g_conv_thresh,
-                             callback=callback)
-    else:
-        nets = build_networks(worlds, maps, set(options.non_evidence))
-        train = sum(n.train_counts for n in nets)
-        if options.method == "vp" and options.vp_inference == "map":
-            engine = _Summed([MapEngine(n, rng, options.mws_max_steps) for n in nets])
-            out = optimize.voted_perceptron(
-                _map_counts(engine, options.mws_subsequent_steps), train, prior,
-                n_iter=options.n_iter, w0=w0,
-                learning_rate=options.learning_rate, per_weight=options.per_weight,
-                rescale_counts=sum(n.total_train_counts for n in nets),
-                momentum=options.momentum, callback=callback,
-                max_seconds=options.max_seconds)
-        else:
-            engine = _Summed([_engine(n, options, rng) for n in nets])
-            if options.method == "vp":
-                out = optimize.voted_perceptron(
-                    lambda w: engine.stats(w).mean, train, prior, n_iter=options.n_iter,
-                    learning_rate=options.learning_rate, per_weight=options.per_weight,
-                    rescale_counts=sum(n.total_train_counts for n in nets),
-                    momentum=options.momentum, average=False, callback=callback,
-                    max_seconds=options.max_seconds, w0=w0)
-            else:
-                solver = (optimize.diagonal_newton if options.method == "dn"
-                          else optimize.scaled_conjugate_gradient)
-                out = solver(engine.stats, train, prior, n_iter=options.n_iter,
-                             cg_lambda=options.cg_lambda, max_lambda=options.cg_max_lambda,
-                             min_ll_change=options.cg_min_ll_change,
-                             precondition=options.cg_precondition, callback=callback,
-                             max_seconds=options.max_seconds,
-                             average=options.averages_iterates, w0=w0)
+    out = _fit(worlds, maps, options, rng, callback, prior)
+    if options.em:
+        out, worlds = _expectation_maximisation(out, worlds, maps, domains, options, rng,
+                                                callback, prior)
     timings["learn"] = time.perf_counter() - t1
     clause_weights = tuple(m.clause_weights(out.weights) for m in maps)
     return LearnResult(options.method, out.weights, out.success, out.n_iter, out.message,
@@ -206,6 +172,117 @@ def _periodic(callback, options: LearnOptions, models, maps):
         write_learned_mln(f"{options.periodic_output}.{record.iteration}", models[0], snapshot)
 
     return on_iteration
+
+
+def _fit(worlds: Sequence[TrainingWorld], maps: Sequence[WeightMap], options: LearnOptions,
+         rng: np.random.Generator, callback, prior: GaussianPrior) -> optimize.OptimOutcome:
+    """One run of the method's optimiser on the training worlds as they stand."""
+    wmap = maps[0]
+    w0 = log_odds_start(worlds, maps) if options.init_log_odds and options.discriminative \
+        else None
+    if options.method == "pll":
+        predicates = set(options.non_evidence) or None
+        objective = PseudoLikelihood(worlds, maps, prior, predicates,
+                                     options.g_equal_pred_weight)
+        out = optimize.lbfgs(objective.evaluate, np.zeros(wmap.n_weights),
+                             max_iter=options.g_max_iter, conv_thresh=options.g_conv_thresh,
+                             callback=callback)
+    else:
+        nets = build_networks(worlds, maps, set(options.non_evidence))
+        train = sum(n.train_counts for n in nets)
+        if options.method == "vp" and options.vp_inference == "map":
+            engine = _Summed([MapEngine(n, rng, options.mws_max_steps) for n in nets])
+            out = optimize.voted_perceptron(
+                _map_counts(engine, options.mws_subsequent_steps), train, prior,
+                n_iter=options.n_iter, w0=w0,
+                learning_rate=options.learning_rate, per_weight=options.per_weight,
+                rescale_counts=sum(n.total_train_counts for n in nets),
+                momentum=options.momentum, callback=callback,
+                max_seconds=options.max_seconds)
+        else:
+            engine = _Summed([_engine(n, options, rng) for n in nets])
+            if options.method == "vp":
+                out = optimize.voted_perceptron(
+                    lambda w: engine.stats(w).mean, train, prior, n_iter=options.n_iter,
+                    learning_rate=options.learning_rate, per_weight=options.per_weight,
+                    rescale_counts=sum(n.total_train_counts for n in nets),
+                    momentum=options.momentum, average=False, callback=callback,
+                    max_seconds=options.max_seconds, w0=w0)
+            else:
+                solver = (optimize.diagonal_newton if options.method == "dn"
+                          else optimize.scaled_conjugate_gradient)
+                out = solver(engine.stats, train, prior, n_iter=options.n_iter,
+                             cg_lambda=options.cg_lambda, max_lambda=options.cg_max_lambda,
+                             min_ll_change=options.cg_min_ll_change,
+                             precondition=options.cg_precondition, callback=callback,
+                             max_seconds=options.max_seconds,
+                             average=options.averages_iterates, w0=w0)
+    return out
+
+
+#: largest number of EM rounds (``-withEM``): each re-fills the missing atoms and re-learns
+EM_ROUNDS = 10
+
+
+def missing_atoms(world: TrainingWorld, evidence: Evidence,
+                  predicates: Sequence[str]) -> np.ndarray:
+    """bool[n_atoms]: the atoms ``-withEM`` fills in.
+
+    These are the ``?`` lines of every predicate, and the atoms of ``predicates``
+    (the ``-ne`` and ``-ow`` predicates) that the database lists neither true nor
+    false.
+    """
+    missing = np.zeros(world.n_atoms, dtype=bool)
+    listed = np.zeros(world.n_atoms, dtype=bool)
+    chosen = set(predicates)
+    for p, pred in enumerate(world.model.predicates):
+        ev = evidence.by_predicate.get(pred.name)
+        if ev is not None:
+            for lines in (ev.true, ev.false):
+                if len(lines):
+                    listed[np.atleast_1d(world.atoms.encode(p, lines))] = True
+            if len(ev.unknown):
+                missing[np.atleast_1d(world.atoms.encode(p, ev.unknown))] = True
+        if pred.name in chosen and not world.computed[p]:
+            lo, hi = int(world.atoms.offsets[p]), int(world.atoms.offsets[p + 1])
+            missing[lo:hi] |= ~listed[lo:hi]
+    return missing
+
+
+def _complete(world: TrainingWorld, wmap: WeightMap, missing: np.ndarray, w: np.ndarray,
+              rng: np.random.Generator) -> TrainingWorld:
+    """The E step of hard EM: the missing atoms set to a MAP state under ``w``, given the
+    rest of the world (exact per component when small, else MaxWalkSAT)."""
+    from hmlv.infer import maxwalksat
+
+    if not missing.any():
+        return world
+    lnet = build_learning_network(world, wmap, missing)
+    network = lnet.with_weights(w)
+    if network.n_vars == 0:
+        return world
+    state = maxwalksat.run(network, None, maxwalksat.Options(), rng).state
+    truth = world.truth.copy()
+    truth[network.var_atom] = np.asarray(state) > 0
+    return replace(world, truth=truth)
+
+
+def _expectation_maximisation(out, worlds, maps, domains, options: LearnOptions, rng,
+                              callback, prior):
+    """``-withEM``: alternate filling the missing atoms (MAP under the learned weights)
+    and re-learning, until the filled values repeat or :data:`EM_ROUNDS` rounds."""
+    chosen = [p for p in (*options.non_evidence, *options.open_world)
+              if p not in options.closed_world]
+    masks = [missing_atoms(w, e, chosen) for w, (_, e) in zip(worlds, domains, strict=True)]
+    for round_ in range(1, EM_ROUNDS + 1):
+        filled = [_complete(w, m, mask, out.weights, rng)
+                  for w, m, mask in zip(worlds, maps, masks, strict=True)]
+        if all(np.array_equal(a.truth, b.truth) for a, b in zip(filled, worlds, strict=True)):
+            return replace(out, message=f"{out.message}; EM settled after {round_} "
+                                        f"round(s)"), worlds
+        worlds = filled
+        out = _fit(worlds, maps, options, rng, callback, prior)
+    return replace(out, message=f"{out.message}; EM stopped after {EM_ROUNDS} rounds"), worlds
 
 
 #: WalkSAT flips allowed for the jump of each ``sampler="samplesat"`` step

@@ -102,6 +102,16 @@ class LearnOptions:
     periodic_output : str or None
         ``-periodic``: write the model learned so far to ``PATH.<iteration>``
         after iterations 1, 2, 5, 10, 20, 50, 100, ...
+    em : bool
+        ``-withEM``: the atoms of the ``non_evidence`` and ``open_world``
+        predicates (less the ``closed_world`` ones) that a training database
+        lists neither true nor false, and its ``?`` atoms, are missing; hard EM
+        fills them with a MAP state under the learned weights and learns
+        again, until the filled values repeat (at most 10 rounds).  Without
+        it, missing atoms are false.
+    open_world, closed_world : tuple of str
+        ``-ow`` / ``-cw`` predicates: added to / taken from the predicates
+        whose unlisted atoms ``em`` fills in.
     """
 
     method: str = "cg"
@@ -133,6 +143,9 @@ class LearnOptions:
     init_log_odds: bool = False
     mws_subsequent_steps: int | None = None
     periodic_output: str | None = None
+    em: bool = False
+    open_world: tuple[str, ...] = ()
+    closed_world: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -158,7 +171,8 @@ class LearnOptions:
             raise ConfigError("dMwsMaxSubsequentSteps must be at least 1")
         if not self.pair_moves >= 0:
             raise ConfigError("pair_moves must be >= 0")
-        object.__setattr__(self, "non_evidence", tuple(self.non_evidence))
+        for name in ("non_evidence", "open_world", "closed_world"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
     @property
     def discriminative(self) -> bool:
@@ -190,7 +204,7 @@ class LearnOptions:
 
 # --- the learnwts command's flags ----------------------------------------------
 
-_CLOSED = "training databases are closed world already: atoms not in them are false"
+_CLOSED = "without -withEM, atoms not in a training database are false already"
 _INNER_MWS = "the MAP counts of -dVP come from hmlv's MaxWalkSAT with its defaults"
 _INNER_MCSAT = ("hmlv's learning estimates counts with its own MC-SAT chains (persistent, or "
                 "--samplesat); these SampleSAT settings are inference's")
@@ -217,12 +231,11 @@ LEARNWTS_TABLE: dict[str, Flag] = flag_table(
     Flag("dCG", "tog", "discriminative: scaled conjugate gradient (the default)"),
     Flag("infer", "str", "inference settings of -d, in infer's syntax (\"-ms -maxSteps 200\"); "
          "hmlv reads -maxSteps, -mwsMaxSteps, -seed, -m/-a (MAP counts) and -ms (MC-SAT)"),
-    Flag("cw", "str", "closed-world predicates", _CLOSED),
-    Flag("ow", "str", "open-world predicates", "hmlv's training databases are complete: no "
-         "atom of a training database is unknown (no -withEM)"),
+    Flag("cw", "str", "with -withEM: predicates whose unlisted atoms stay false"),
+    Flag("ow", "str", "with -withEM: predicates (besides -ne's) whose unlisted atoms EM fills"),
     Flag("queryEvidence", "tog", "query atoms not in the database are false", _CLOSED),
-    Flag("withEM", "tog", "EM over missing truth values", "hmlv's training databases are "
-         "complete: missing atoms are false, as without -withEM in Alchemy"),
+    Flag("withEM", "tog", "hard EM: fill the unlisted atoms of -ne/-ow predicates with their "
+         "MAP values, learn again, repeat"),
     Flag("noAddUnitClauses", "tog", "no unit clause per predicate"),
     Flag("multipleDatabases", "tog", "each .db file is its own domain"),
     Flag("periodic", "tog", "write OUT.<n> after iterations 1, 2, 5, 10, 20, 50, ..."),
@@ -373,6 +386,9 @@ def options_from_flags(flags: dict[str, Any]) -> LearnOptions:
     values["multiple_databases"] = bool(flags.get("multipleDatabases", False))
     values["g_equal_pred_weight"] = not flags.get("gNoEqualPredWt", False)
     values["init_log_odds"] = bool(flags.get("dInitWithLogOdds", False))
+    values["em"] = bool(flags.get("withEM", False))
+    values["open_world"] = tuple(_split(flags.get("ow")))
+    values["closed_world"] = tuple(_split(flags.get("cw")))
     if flags.get("periodic") and flags.get("o"):
         values["periodic_output"] = flags["o"]
     if flags.get("-exact"):
