@@ -220,9 +220,6 @@ def _method_options(flags, method: str):
     from hmlv.infer.options import FLAG_FIELDS, options_from_flags
 
     values = {name: getattr(flags, _field_name(name), None) for name in FLAG_FIELDS}
-    values["damping"] = flags.damping
-    if flags.walksatType is not None:
-        values["init"] = "maxwalksat" if flags.walksatType else "walksat"
     return options_from_flags(get_method(method), method, values)
 
 

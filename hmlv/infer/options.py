@@ -48,7 +48,11 @@ FLAG_FIELDS: dict[str, tuple[str, ...]] = {
     "epsilonError": ("epsilon_error",),
     "fracConverged": ("frac_converged",),
     "lncIter": ("max_rounds",),
+    "walksatType": ("init",),
 }
+
+#: flags whose value is translated for its field: ``-walksatType 1`` is a MaxWalkSAT start
+_TRANSLATE = {"walksatType": lambda value: "maxwalksat" if value else "walksat"}
 
 #: ``-maxSteps`` is MC-SAT's / BP's sample count, never MaxWalkSAT's flips, which
 #: come from ``-mwsMaxSteps``; for the other methods ``-mwsMaxSteps`` can only set
@@ -98,7 +102,7 @@ def options_from_flags(module: ModuleType, method: str, flags: Mapping[str, Any]
             candidates = _INNER_MWS_FIELDS[flag]
         for field in candidates:
             if field in names:
-                chosen[field] = value
+                chosen[field] = _TRANSLATE[flag](value) if flag in _TRANSLATE else value
                 break
     return build_options(module, method, chosen)
 
