@@ -8,7 +8,7 @@ The tree is made of tuples, read by :mod:`hmlv.ground.cnf`:
 * ``("not", t)``, ``("and", [t..])``, ``("or", [t..])``, ``("imp", a, b)``,
   ``("eqv", a, b)``, ``("exist", names, t)``, ``("forall", names, t)``.
 
-Quantified variables are renamed ``name#k`` (a fresh scope, spec c.1).  Function
+Quantified variables are renamed ``name#k`` (a fresh scope).  Function
 terms are removed here (quirk Q8, done right): ``F[f(x)]`` becomes
 ``FORALL v (!isReturnValueOf<f>(v, x) v F[v])`` at formula level, or
 ``EXIST v (isReturnValueOf<f>(v, x) ^ F[v])`` inside the ``EXIST`` that binds x.
@@ -36,7 +36,7 @@ __all__ = [
     "type_formula",
 ]
 
-#: prefix spellings of the internal predicates (spec c.4), matched by exact name (Q7)
+#: prefix spellings of the internal predicates (language reference §4), matched by exact name (Q7)
 PREFIX_BUILTINS = {
     "greaterThan": ">",
     "lessThan": "<",

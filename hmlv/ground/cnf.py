@@ -1,4 +1,4 @@
-"""Alchemy's conversion of a formula to weighted clauses (spec c.6-c.10, b.6).
+"""Alchemy's conversion of a formula to weighted clauses (language reference §5).
 
 Steps, for each formula copy after ``+`` and ``*`` expansion:
 

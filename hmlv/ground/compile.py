@@ -428,7 +428,7 @@ def compile_model(
         Weight of unweighted formulas in ``learn`` mode.
     add_unit_clauses : bool
         Add ``P(a1,..)`` with weight ``prior_mean`` for every predicate that has
-        no unit clause (learnwts' default, spec f.2).
+        no unit clause (learnwts' default).
     soft_evidence : sequence of (predicate, constants, weight)
         Weighted ground unit clauses added without text; new constants join the
         argument types.

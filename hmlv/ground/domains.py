@@ -1,4 +1,4 @@
-"""Types and their constants, in Alchemy's order of first appearance (spec b.1, b.2, d.1).
+"""Types and their constants, in Alchemy's order of first appearance (language reference §3, §6).
 
 :class:`DomainTable` is a mutable builder: the program's type declarations and
 formulas fill it once; a copy is then extended by each set of ``.db`` files and
@@ -132,7 +132,7 @@ class DomainTable:
         return len(self._types[type_name].constants)
 
     def check_nonempty(self) -> None:
-        """Every type needs a constant once all files are read (spec b.3)."""
+        """Every type needs a constant once all files are read."""
         for entry in self._types.values():
             if not entry.constants:
                 raise SemanticError(

@@ -1,4 +1,4 @@
-"""Truth of every ground atom under the evidence and the world assumptions (spec d.3).
+"""Truth of every ground atom under the evidence and the world assumptions (language reference §6).
 
 Each predicate gets a :class:`PredicateTruth` that answers, vectorised, the
 state of any of its ground atoms given by *local id* (the mixed-radix number

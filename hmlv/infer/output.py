@@ -1,4 +1,4 @@
-"""Alchemy's result-file format (spec e.4), and writing it safely.
+"""Alchemy's result-file format (user guide §2.3), and writing it safely.
 
 Which atoms each method prints, and in which order:
 

@@ -1,4 +1,4 @@
-"""Alchemy's query syntax: the ``-q`` list and the ``-f`` file (spec e.3).
+"""Alchemy's query syntax: the ``-q`` list and the ``-f`` file (language reference §7).
 
 ``-q`` items are separated by commas outside parentheses.  An item is a
 predicate name (every grounding), an atom with constants and/or variables

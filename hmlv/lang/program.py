@@ -1,6 +1,6 @@
 """A whole ``.mln`` program: statements of the main file and its includes, in stream order.
 
-Alchemy reads the model and its includes as one token stream (spec 0.1); this
+Alchemy reads the model and its includes as one token stream; this
 module resolves ``#include`` lines the same way (working directory first, then
 the including file's folder, then ``search_dirs``; a path ending ``.db`` is read
 as evidence; a cycle is an error) and decides, for each lone ``P(a, b)`` line,

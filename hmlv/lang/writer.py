@@ -1,7 +1,7 @@
 """Print AST nodes back as Alchemy text.
 
 The output re-parses to an equal AST (``parse(write(parse(x))) == parse(x)``):
-parentheses are added exactly where precedence (spec c.2) needs them, and a
+parentheses are added exactly where precedence (language reference §4) needs them, and a
 quantified sentence is parenthesised when more text follows it (its scope
 reaches as far right as possible).  Spacing
 follows Alchemy's own formula strings: one blank around connectives, ``!``

@@ -1,4 +1,4 @@
-"""Write a learned model as ``learnwts`` writes it (spec f.3).
+"""Write a learned model as ``learnwts`` writes it.
 
 Layout: ``//predicate declarations`` then one declaration per line (hmlv uses
 declaration order, not Alchemy's hash order, Q12), a blank line, function
