@@ -317,15 +317,19 @@ class MapEngine:
 
     MaxWalkSAT starts every call from a random state (Alchemy's MaxWalkSAT
     does), so at w = 0, where every state ties, the MAP counts are not
-    simply the training counts.
+    simply the training counts.  With ``tries`` > 1 (``-tries``) it runs that
+    many times from fresh random starts and keeps the state of the highest
+    satisfied weight.
     """
 
     def __init__(self, lnet: LearningNetwork, rng: np.random.Generator,
-                 max_steps: int = 100_000, noise: float = 0.5, max_component: int = 16) -> None:
+                 max_steps: int = 100_000, noise: float = 0.5, max_component: int = 16,
+                 tries: int = 1) -> None:
         self.lnet = lnet
         self.rng = rng
         self.max_steps = int(max_steps)
         self.noise = float(noise)
+        self.tries = max(1, int(tries))
         try:
             self._exact: ExactEngine | None = ExactEngine(lnet, max_component)
         except LearningError:
@@ -340,12 +344,29 @@ class MapEngine:
             raise LearningError("voted perceptron over '!' blocks needs components of at most "
                                 "16 atoms (exact MAP); MaxWalkSAT here has no block moves")
         occ_ptr, occ = net.occurrences()
-        start = (self.rng.random(net.n_vars) < 0.5).astype(np.int8)   # a random start, as Alchemy
-        best = kernels.maxwalksat(self.rng, start, net.lit_ptr,
-                                  net.lits.astype(np.int64), occ_ptr, occ.astype(np.int64),
-                                  self.lnet.clause_weights(w), net.hard, self.max_steps,
-                                  self.noise)
+        weights = self.lnet.clause_weights(w)
+        best, best_score = None, -np.inf
+        for _ in range(self.tries):
+            start = (self.rng.random(net.n_vars) < 0.5).astype(np.int8)  # random, as Alchemy
+            state = kernels.maxwalksat(self.rng, start, net.lit_ptr,
+                                       net.lits.astype(np.int64), occ_ptr,
+                                       occ.astype(np.int64), weights, net.hard,
+                                       self.max_steps, self.noise)
+            score = _satisfied_weight(net, weights, state) if self.tries > 1 else 0.0
+            if best is None or score > best_score:
+                best, best_score = state, score
         return self.lnet.counts(best[None, :])[0]
+
+
+def _satisfied_weight(net, weights: np.ndarray, state: np.ndarray) -> float:
+    """Total weight of the clauses ``state`` satisfies (a broken hard clause: minus infinity)."""
+    lits = net.lits.astype(np.int64)
+    true_lit = np.asarray(state, dtype=np.int8)[lits >> 1] != (lits & 1)
+    sat = np.add.reduceat(true_lit.astype(np.int64), net.lit_ptr[:-1]) > 0 \
+        if net.n_clauses else np.zeros(0, dtype=bool)
+    if np.any(net.hard & ~sat):
+        return -np.inf
+    return float(np.sum(weights[sat & ~net.hard]))
 
 
 def default_samples(max_steps: int, min_groundings: int) -> int:

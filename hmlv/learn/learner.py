@@ -26,7 +26,8 @@ from hmlv.learn.result import IterationRecord, LearnResult
 from hmlv.learn.templates import TrainingWorld, ground_templates
 from hmlv.learn.weights import WeightMap, weight_map_of
 
-__all__ = ["learn_compiled", "build_networks", "log_odds_start", "periodic_iteration"]
+__all__ = ["learn_compiled", "build_networks", "check_memory", "log_odds_start",
+           "periodic_iteration", "missing_atoms"]
 
 
 def _check_aligned(models: Sequence[CompiledModel]) -> None:
@@ -99,6 +100,8 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
     _check_aligned(models)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
+    for model in models:
+        check_memory(model, options.mem_limit_kb)
     worlds = [ground_templates(m, e) for m, e in domains]
     maps = [weight_map_of(m) for m in models]
     wmap = maps[0]
@@ -115,6 +118,19 @@ def learn_compiled(domains: Sequence[tuple[CompiledModel, Evidence]], options: L
     clause_weights = tuple(m.clause_weights(out.weights) for m in maps)
     return LearnResult(options.method, out.weights, out.success, out.n_iter, out.message,
                        out.history, clause_weights, tuple(models), timings)
+
+
+def check_memory(model: CompiledModel, mem_limit_kb: int | None) -> None:
+    """``-memLimit``: refuse, before grounding, a model whose full groundings (learning
+    grounds every clause over all its constants) are estimated larger than the limit."""
+    from hmlv.ground.memory import MemoryGuard
+
+    guard = MemoryGuard(mem_limit_kb)
+    for clause in model.clauses:
+        rows = float(np.prod([model.types[t].size for t in clause.var_types], dtype=np.float64))
+        info = model.formulas[clause.formulas[0]] if clause.formulas else None
+        guard.check(rows, len(clause.literals) + len(clause.var_types),
+                    formula=info.text if info else "?", span=info.span if info else None)
 
 
 def log_odds_start(worlds: Sequence[TrainingWorld], maps: Sequence[WeightMap]) -> np.ndarray:
@@ -191,7 +207,8 @@ def _fit(worlds: Sequence[TrainingWorld], maps: Sequence[WeightMap], options: Le
         nets = build_networks(worlds, maps, set(options.non_evidence))
         train = sum(n.train_counts for n in nets)
         if options.method == "vp" and options.vp_inference == "map":
-            engine = _Summed([MapEngine(n, rng, options.mws_max_steps) for n in nets])
+            engine = _Summed([MapEngine(n, rng, options.mws_max_steps, tries=options.mws_tries)
+                              for n in nets])
             out = optimize.voted_perceptron(
                 _map_counts(engine, options.mws_subsequent_steps), train, prior,
                 n_iter=options.n_iter, w0=w0,

@@ -112,6 +112,12 @@ class LearnOptions:
     open_world, closed_world : tuple of str
         ``-ow`` / ``-cw`` predicates: added to / taken from the predicates
         whose unlisted atoms ``em`` fills in.
+    mws_tries : int
+        ``-tries``: MaxWalkSAT runs per MAP count of the voted perceptron (the
+        best state is kept).
+    mem_limit_kb : int or None
+        ``-memLimit``: refuse a model whose full groundings are estimated larger
+        (KB; ``None``: hmlv's default limit of 4 GiB).
     """
 
     method: str = "cg"
@@ -146,6 +152,8 @@ class LearnOptions:
     em: bool = False
     open_world: tuple[str, ...] = ()
     closed_world: tuple[str, ...] = ()
+    mws_tries: int = 1
+    mem_limit_kb: int | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -167,6 +175,8 @@ class LearnOptions:
             raise ConfigError(f"unknown sampler '{self.sampler}'"
                               f"{did_you_mean(self.sampler, SAMPLERS)}; expected one of "
                               f"{', '.join(SAMPLERS)}")
+        if self.mws_tries < 1:
+            raise ConfigError("tries must be at least 1")
         if self.mws_subsequent_steps is not None and self.mws_subsequent_steps < 1:
             raise ConfigError("dMwsMaxSubsequentSteps must be at least 1")
         if not self.pair_moves >= 0:
@@ -269,9 +279,8 @@ LEARNWTS_TABLE: dict[str, Flag] = flag_table(
     _from_infer("simtp", "hmlv's learning estimates counts by MC-SAT or MAP"),
     _from_infer("lazy", "hmlv grounds the training world whole (flat arrays)"),
     _from_infer("lazyNoApprox", "hmlv grounds the training world whole (flat arrays)"),
-    _from_infer("memLimit", "the training world is ground whole, unpruned; its size is the "
-                "database's, not a choice"),
-    _from_infer("tries", _INNER_MWS),
+    Flag("memLimit", "int", "refuse a model whose full groundings need more KB than this"),
+    Flag("tries", "int", "-dVP: MaxWalkSAT runs per MAP count, the best kept"),
     _from_infer("targetWt", _INNER_MWS),
     Flag("hard", "tog", "MaxWalkSAT never breaks a hard clause", "hmlv's MaxWalkSAT never "
          "breaks hard clauses in learning already"),
@@ -319,7 +328,7 @@ _VALUE_FIELDS = {"dNumIter": "n_iter", "dLearningRate": "learning_rate",
                  "priorMean": "prior_mean", "gMaxIter": "g_max_iter",
                  "gConvThresh": "g_conv_thresh", "maxSteps": "max_steps",
                  "mwsMaxSteps": "mws_max_steps",
-                 "dMwsMaxSubsequentSteps": "mws_subsequent_steps"}
+                 "dMwsMaxSubsequentSteps": "mws_subsequent_steps", "tries": "mws_tries"}
 
 
 def _embedded_infer(text: str) -> tuple[dict[str, Any], list[str]]:
@@ -387,6 +396,8 @@ def options_from_flags(flags: dict[str, Any]) -> LearnOptions:
     values["g_equal_pred_weight"] = not flags.get("gNoEqualPredWt", False)
     values["init_log_odds"] = bool(flags.get("dInitWithLogOdds", False))
     values["em"] = bool(flags.get("withEM", False))
+    if flags.get("memLimit") is not None and flags["memLimit"] > 0:
+        values["mem_limit_kb"] = flags["memLimit"]
     values["open_world"] = tuple(_split(flags.get("ow")))
     values["closed_world"] = tuple(_split(flags.get("cw")))
     if flags.get("periodic") and flags.get("o"):

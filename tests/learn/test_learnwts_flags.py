@@ -63,9 +63,9 @@ def test_every_flag_of_alchemys_usage_text_is_in_the_table():
 @pytest.mark.parametrize("name", ISSUE_FLAGS)
 def test_issue_flags_are_accepted(files, tmp_path, name):
     kind = LEARNWTS_TABLE[name].kind
-    value = {"infer": ["-ms -maxSteps 20"], "l": [str(files / "list.txt")],
-             "cw": ["Cancer"], "ow": ["Cancer"]}.get(name, {"int": ["5"], "float": ["0.5"],
-                                                            "str": ["x"]}.get(kind, []))
+    special = {"infer": ["-ms -maxSteps 20"], "l": [str(files / "list.txt")],
+               "cw": ["Cancer"], "ow": ["Cancer"], "memLimit": ["100000"]}
+    value = special.get(name, {"int": ["5"], "float": ["0.5"], "str": ["x"]}.get(kind, []))
     res = _run(files, tmp_path / "out.mln", "-t", str(files / "train.db"), "-g", "--quiet",
                f"-{name}", *value)
     assert res.exit_code == 0, res.output
@@ -207,3 +207,34 @@ def test_missing_atoms_are_the_unlisted_ones_of_the_chosen_predicates(tmp_path):
     assert missing_atoms(world, result.evidence, ["Cancer"]).sum() == 30
     assert missing_atoms(world, result.evidence, ["Smokes"]).sum() == 0
     assert missing_atoms(world, result.evidence, []).sum() == 0
+
+
+def test_mem_limit_refuses_a_model_too_big_to_ground(files, tmp_path):
+    res = _run(files, tmp_path / "out.mln", "-t", str(files / "train.db"), "-g",
+               "-memLimit", "1")
+    assert res.exit_code == 2 and "memory limit of 1 KB" in res.output
+    assert not (tmp_path / "out.mln").exists()
+    assert options_from_flags({"memLimit": 2048}).mem_limit_kb == 2048
+    assert options_from_flags({"memLimit": -1}).mem_limit_kb is None
+
+
+def test_tries_keep_the_best_of_several_maxwalksat_runs():
+    from learn_data import evidence_of, friends_model
+
+    from hmlv.learn.expect import MapEngine
+    from hmlv.learn.learner import build_networks
+
+    # 40 people in one component (Friends chains them), too big for exact MAP; one flip per
+    # run leaves each run near its random start, so more runs can only find a better state
+    model, true = friends_model(1, 40, np.random.default_rng(0))
+    world = ground_templates(model, evidence_of(true, {"Friends": 2, "Smokes": 1,
+                                                       "Cancer": 1}))
+    wmap = weight_map_of(model)
+    (lnet,) = build_networks([world], [wmap], {"Smokes", "Cancer"})
+    w = np.array([1.0, 0.5, -0.3, 0.8])
+    one = MapEngine(lnet, np.random.default_rng(5), max_steps=1, tries=1)
+    many = MapEngine(lnet, np.random.default_rng(5), max_steps=1, tries=30)
+    assert one._exact is None
+    # no fixed clauses: the satisfied weight of a state is w . counts
+    assert w @ many.map_counts(w) > w @ one.map_counts(w)
+    assert options_from_flags({"tries": 4}).mws_tries == 4
