@@ -3,12 +3,11 @@
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 from click.testing import CliRunner
 from learn_data import compiled, db_text, mln_text, state_counts
+from test_cli import _formula_weights as _weights
 
 import hmlv
 from hmlv.cli import main
@@ -36,15 +35,6 @@ def files(tmp_path_factory):
 def _run(files, out, *args):
     return CliRunner().invoke(main, ["learnwts", "-i", str(files / "smokers.mln"), "-o",
                                      str(out), *args], catch_exceptions=False)
-
-
-def _weights(text: str) -> dict[str, float]:
-    out = {}
-    for line in text.splitlines():
-        m = re.match(r"^// (\S+)\s+(.*)$", line)
-        if m and m.group(2) != "declarations":
-            out[m.group(2)] = float(m.group(1))
-    return out
 
 
 def test_every_flag_of_alchemys_usage_text_is_in_the_table():
