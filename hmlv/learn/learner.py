@@ -288,8 +288,8 @@ def _expectation_maximisation(out, worlds, maps, domains, options: LearnOptions,
                               callback, prior):
     """``-withEM``: alternate filling the missing atoms (MAP under the learned weights)
     and re-learning, until the filled values repeat or :data:`EM_ROUNDS` rounds."""
-    chosen = [p for p in (*options.non_evidence, *options.open_world)
-              if p not in options.closed_world]
+    queries = () if options.query_evidence else options.non_evidence
+    chosen = [p for p in (*queries, *options.open_world) if p not in options.closed_world]
     masks = [missing_atoms(w, e, chosen) for w, (_, e) in zip(worlds, domains, strict=True)]
     for round_ in range(1, EM_ROUNDS + 1):
         filled = [_complete(w, m, mask, out.weights, rng)

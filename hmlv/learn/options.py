@@ -112,6 +112,10 @@ class LearnOptions:
     open_world, closed_world : tuple of str
         ``-ow`` / ``-cw`` predicates: added to / taken from the predicates
         whose unlisted atoms ``em`` fills in.
+    query_evidence : bool
+        ``-queryEvidence``: with ``em``, the unlisted atoms of the
+        ``non_evidence`` predicates are false evidence, not missing (only the
+        ``open_world`` predicates' and the ``?`` atoms are filled in).
     mws_tries : int
         ``-tries``: MaxWalkSAT runs per MAP count of the voted perceptron (the
         best state is kept).
@@ -154,6 +158,7 @@ class LearnOptions:
     closed_world: tuple[str, ...] = ()
     mws_tries: int = 1
     mem_limit_kb: int | None = None
+    query_evidence: bool = False
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -214,7 +219,6 @@ class LearnOptions:
 
 # --- the learnwts command's flags ----------------------------------------------
 
-_CLOSED = "without -withEM, atoms not in a training database are false already"
 _INNER_MWS = "the MAP counts of -dVP come from hmlv's MaxWalkSAT with its defaults"
 _INNER_MCSAT = ("hmlv's learning estimates counts with its own MC-SAT chains (persistent, or "
                 "--samplesat); these SampleSAT settings are inference's")
@@ -243,7 +247,8 @@ LEARNWTS_TABLE: dict[str, Flag] = flag_table(
          "hmlv reads -maxSteps, -mwsMaxSteps, -seed, -m/-a (MAP counts) and -ms (MC-SAT)"),
     Flag("cw", "str", "with -withEM: predicates whose unlisted atoms stay false"),
     Flag("ow", "str", "with -withEM: predicates (besides -ne's) whose unlisted atoms EM fills"),
-    Flag("queryEvidence", "tog", "query atoms not in the database are false", _CLOSED),
+    Flag("queryEvidence", "tog", "with -withEM: unlisted atoms of the -ne predicates are false, "
+         "not filled in"),
     Flag("withEM", "tog", "hard EM: fill the unlisted atoms of -ne/-ow predicates with their "
          "MAP values, learn again, repeat"),
     Flag("noAddUnitClauses", "tog", "no unit clause per predicate"),
@@ -396,6 +401,7 @@ def options_from_flags(flags: dict[str, Any]) -> LearnOptions:
     values["g_equal_pred_weight"] = not flags.get("gNoEqualPredWt", False)
     values["init_log_odds"] = bool(flags.get("dInitWithLogOdds", False))
     values["em"] = bool(flags.get("withEM", False))
+    values["query_evidence"] = bool(flags.get("queryEvidence", False))
     if flags.get("memLimit") is not None and flags["memLimit"] > 0:
         values["mem_limit_kb"] = flags["memLimit"]
     values["open_world"] = tuple(_split(flags.get("ow")))

@@ -184,6 +184,16 @@ def test_with_em_fills_the_unlisted_atoms_and_learns_from_them(files, tmp_path):
     assert _weights((tmp_path / "cw.mln").read_text())["Smokes(x) => Cancer(x)"] == \
         pytest.approx(w_plain, abs=1e-6)
     assert cw.exit_code == 0
+    # so does -queryEvidence for the -ne predicates, unless -ow names them again
+    qe = _run(files, tmp_path / "qe.mln", "-t", str(db), "-g", "-ne", "Cancer", "-withEM",
+              "-queryEvidence", "--quiet")
+    assert _weights((tmp_path / "qe.mln").read_text())["Smokes(x) => Cancer(x)"] == \
+        pytest.approx(w_plain, abs=1e-6)
+    ow = _run(files, tmp_path / "ow.mln", "-t", str(db), "-g", "-ne", "Cancer", "-withEM",
+              "-queryEvidence", "-ow", "Cancer", "--quiet")
+    assert qe.exit_code == ow.exit_code == 0
+    assert _weights((tmp_path / "ow.mln").read_text())["Smokes(x) => Cancer(x)"] == \
+        pytest.approx(w_em, abs=1e-6)
 
 
 def test_missing_atoms_are_the_unlisted_ones_of_the_chosen_predicates(tmp_path):
