@@ -19,7 +19,7 @@ classes on the ground network:
 
 until the number of variable colours stops growing.  The *lifted network* has
 one supervariable per variable colour and one superfactor per factor colour
-(its first ground factor, whose literals now point at supervariables).  A
+(one of its ground factors, whose literals now point at supervariables).  A
 supervariable's belief sums each superfactor's message times the number of
 such factors per variable (``n_factors(colour) / n_vars(colour)``), which is
 exactly what ground BP sums; the iteration, the schedule (only odd iterations
@@ -299,7 +299,7 @@ def lift(network: GroundNetwork, hard_weight: float | None = None,
 
 def _build(colour, n_colours, lit_ptr, lits, weight, clause_colour, clause_first,
            block_ptr, block_var, block_colour, block_first, rounds) -> LiftedNetwork:
-    """The superfactors: the first ground factor of each colour, over supervariables."""
+    """The superfactors: one ground factor of each colour, over supervariables."""
     var_count = np.bincount(colour, minlength=n_colours).astype(np.float64)
     clause_count = np.bincount(clause_colour, minlength=len(clause_first))
     block_count = np.bincount(block_colour, minlength=len(block_first))
