@@ -225,6 +225,7 @@ def _method_options(flags, method: str):
 
 def run_infer_command(flags, *, progress=None) -> CommandRun:
     """Run ``hmlv infer`` from its flags object: write ``-r`` atomically, return the run."""
+    from hmlv._io import write_lines
     from hmlv.errors import ConfigError
     from hmlv.infer.api import (
         ALCHEMY_DEFAULT_SEED,
@@ -234,13 +235,7 @@ def run_infer_command(flags, *, progress=None) -> CommandRun:
         query_map_state,
     )
     from hmlv.infer.options import choose_method, method_notes
-    from hmlv.infer.output import (
-        bp_lines,
-        map_all_lines,
-        map_true_lines,
-        marginal_lines,
-        write_atomically,
-    )
+    from hmlv.infer.output import bp_lines, map_all_lines, map_true_lines, marginal_lines
 
     if isinstance(flags, (list, tuple)):
         flags = infer_flags_class().parse(flags)
@@ -275,19 +270,19 @@ def run_infer_command(flags, *, progress=None) -> CommandRun:
         lines = map_true_lines(network, result.state, query_map_state(network, result.state))
     else:
         lines = map_all_lines(network, query_map_state(network, result.state))
-    write_atomically(flags.r, lines)
+    write_lines(flags.r, lines, what="result file")
     return CommandRun(network, result, tuple(lines), style, notes)
 
 
 def _output_network(model, evidence, items, settings, path: str, notes) -> CommandRun:
     """``-outputNetwork``: the ground network to ``path`` instead of running inference."""
+    from hmlv._io import write_lines
     from hmlv.infer.api import ground
     from hmlv.infer.network_text import network_lines
-    from hmlv.infer.output import write_atomically
 
     network = ground(model, evidence, items, settings)
     lines = network_lines(network)
-    write_atomically(path, lines)
+    write_lines(path, lines, what="result file")
     return CommandRun(network, None, tuple(lines), "network", notes)
 
 
