@@ -28,6 +28,7 @@ METHODS: dict[str, str] = {
     "bp": "hmlv.infer.bp",
     "mcsat": "hmlv.infer.mcsat",
     "maxwalksat": "hmlv.infer.maxwalksat",
+    "toulbar2": "hmlv.infer.toulbar",
     "gibbs": "hmlv.infer.gibbs",
     "exact": "hmlv.infer.exact",
 }

@@ -2,7 +2,9 @@
 
 Shared by :mod:`hmlv.infer.maxwalksat`, :mod:`hmlv.infer.samplesat` and
 :mod:`hmlv.infer.mcsat`; the loops themselves are in
-:mod:`hmlv.infer._sat_kernels`.
+:mod:`hmlv.infer._sat_kernels`, imported only when a walk runs (numba's start-up
+is spared to callers that only need the prepared arrays, such as the exact MAP
+solver).
 
 Conventions
 -----------
@@ -29,7 +31,6 @@ import numpy as np
 
 from hmlv.errors import ConfigError
 from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _sat_kernels as K
 
 __all__ = ["SatArrays", "Workspace", "prepare", "score_state", "check_queries", "seed_state",
            "formula_arrays"]
@@ -186,6 +187,8 @@ class Workspace:
     """Every mutable array a walk needs, allocated once per run."""
 
     def __init__(self, a: SatArrays) -> None:
+        from hmlv.infer import _sat_kernels as K
+
         nv, nc, nb = a.n_vars, a.n_clauses, a.block_ptr.shape[0] - 1
         self.x = np.zeros(nv, dtype=np.int8)
         self.low = np.zeros(nv, dtype=np.int8)
@@ -234,11 +237,15 @@ class Workspace:
     def init_search(self, a: SatArrays, cost: np.ndarray, hardm: np.ndarray,
                     alive: np.ndarray) -> None:
         """Build the search state of ``self.x`` over the ``alive`` clauses."""
+        from hmlv.infer import _sat_kernels as K
+
         K.init_search(a.lit_ptr, a.lits, a.sign, cost, hardm, alive, self.x, self.cs,
                       self.false_list, self.where_false, self.mb, self.st, self.fs)
 
     def random_state(self, a: SatArrays, rs: np.ndarray) -> None:
         """Random block-respecting assignment of the free atoms."""
+        from hmlv.infer import _sat_kernels as K
+
         K.random_state(rs, self.x, self.fixed, a.block_of, a.block_ptr, a.block_vars,
                        self.block_true)
 
@@ -248,6 +255,8 @@ class Workspace:
              cost: np.ndarray) -> int:
         """Run up to ``budget`` flips of the current try (live clauses and hard flags as
         set by :meth:`init_search`); returns the flips done."""
+        from hmlv.infer import _sat_kernels as K
+
         return int(K.walk(budget, heuristic, rs, max_steps, num_solutions, target, break_hard,
                           tabu_length, sa_ratio, sa_temp, late_sa,
                           a.lit_ptr, a.lits, a.occ_ptr, a.occ, cost, self.x, self.low,

@@ -48,8 +48,8 @@ _NOT_FOR_MAP = {"maxSteps"}
 _INNER_MWS_FIELDS = {"mwsMaxSteps": ("mws_max_steps",)}
 
 #: friendly names accepted by the Python API
-METHOD_ALIASES = {"ms": "mcsat", "mc-sat": "mcsat", "map": "maxwalksat", "mws": "maxwalksat",
-                  "m": "maxwalksat", "p": "gibbs"}
+METHOD_ALIASES = {"ms": "mcsat", "mc-sat": "mcsat", "map": "toulbar2", "mws": "maxwalksat",
+                  "m": "toulbar2", "p": "gibbs"}
 
 
 def canonical_method(name: str) -> str:
@@ -105,7 +105,7 @@ INFER_FLAGS: dict[str, str] = {
     "burnMinSteps": "int", "burnMaxSteps": "int", "maxSteps": "int", "maxSeconds": "float",
     "numSolutions": "int", "saRatio": "int", "saTemperature": "int", "lateSa": "tog",
     "numChains": "int", "convThresh": "float", "convIterations": "int", "memLimit": "int",
-    "-damping": "float", "-no-prune": "flag", "-quiet": "flag",
+    "-damping": "float", "-no-prune": "flag", "-quiet": "flag", "mws": "tog",
 }
 
 #: toggles whose default is on (giving the flag turns them off: U12)
@@ -200,7 +200,8 @@ def choose_method(flags: Mapping[str, Any]) -> tuple[str, str]:
     if flags.get("bp"):
         return "bp", "bp"
     if flags.get("m") or flags.get("a"):
-        return "maxwalksat", map_style
+        # exact MAP by toulbar2 unless -mws asks for Alchemy's MaxWalkSAT
+        return ("maxwalksat" if flags.get("mws") else "toulbar2"), map_style
     if flags.get("ms"):
         return "mcsat", "marginal"
     if flags.get("p"):

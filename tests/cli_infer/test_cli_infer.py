@@ -127,7 +127,8 @@ def test_tog_flags_toggle_and_method_choice():
         parse_alchemy_args(["-maxStep", "3"])
     assert choose_method({}) == ("mcsat", "marginal")
     assert choose_method({"bp": True, "m": True}) == ("bp", "bp")
-    assert choose_method({"a": True}) == ("maxwalksat", "map-all")
+    assert choose_method({"a": True}) == ("toulbar2", "map-all")
+    assert choose_method({"a": True, "mws": True}) == ("maxwalksat", "map-all")
     assert choose_method({"p": True, "ms": True}) == ("mcsat", "marginal")
     assert choose_method({"exact": True, "m": True}) == ("exact", "map")
 
