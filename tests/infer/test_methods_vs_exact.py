@@ -27,7 +27,7 @@ from hmlv.infer import METHODS, exact
 SAMPLING_TOL = 0.06
 LOOPY_BP_TOL = 0.1
 MARGINAL_METHODS = ("bp", "gibbs", "mcsat")
-MAP_METHODS = ("maxwalksat",)
+MAP_METHODS = ("maxwalksat", "toulbar2")
 
 
 def _module(name):
