@@ -37,7 +37,7 @@ import numpy as np
 
 from hmlv.ground.model import CompiledModel
 
-__all__ = ["AtomIndex", "GroundNetwork"]
+__all__ = ["AtomIndex", "GroundNetwork", "canonical_clauses"]
 
 
 @dataclass(frozen=True)
@@ -238,3 +238,32 @@ class GroundNetwork:
         names = [self.model.types[t].constants[i]
                  for t, i in zip(pred.arg_types, args, strict=True)]
         return f"{pred.name}({','.join(names)})"
+
+
+def canonical_clauses(network: GroundNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(lit_ptr, lits, keep)``: each clause's literals sorted (so by variable), a repeated
+    literal merged, and clauses holding an atom and its negation (always satisfied)
+    dropped; ``keep`` marks the network clauses left, in order."""
+    nc = network.n_clauses
+    lits = network.lits.astype(np.int64)
+    lit_ptr = network.lit_ptr.astype(np.int64)
+    keep = np.ones(nc, dtype=bool)
+    if lits.size == 0:
+        return lit_ptr, lits, keep
+    clause_of = np.repeat(np.arange(nc, dtype=np.int64), np.diff(lit_ptr))
+    order = np.lexsort((lits, clause_of))
+    s_lit = lits[order]
+    s_cl = clause_of[order]
+    same_clause = s_cl[1:] == s_cl[:-1]
+    dup = same_clause & (s_lit[1:] == s_lit[:-1])
+    taut = same_clause & ((s_lit[1:] >> 1) == (s_lit[:-1] >> 1)) & ~dup
+    if not dup.any() and not taut.any():
+        return lit_ptr, s_lit, keep
+    keep[s_cl[1:][taut]] = False
+    first = np.ones(lits.size, dtype=bool)
+    first[1:] = ~dup
+    sel = first & keep[s_cl]
+    counts = np.bincount(s_cl[sel], minlength=nc)[keep]
+    new_ptr = np.zeros(int(keep.sum()) + 1, dtype=np.int64)
+    np.cumsum(counts, out=new_ptr[1:])
+    return new_ptr, s_lit[sel], keep

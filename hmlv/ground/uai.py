@@ -3,9 +3,21 @@
 Every network variable is binary.  Each ground clause is one factor over its
 variables with value ``exp(w)`` where the clause is satisfied and 1 where it
 is not (hard clauses: 1 and 0); each ``!`` block is one factor that is 1
-exactly where one member is true.  Tables list the last scope variable
-fastest, as the format requires.  Solvers such as toulbar2 then give MAP
-states comparable with hmlv's.
+exactly where one member is true.  Scopes are canonical: the variables of a
+factor in ascending order, each once (a repeated literal is written once, a
+clause holding an atom and its negation is always satisfied and left out),
+and the table lists the last scope variable fastest, as the format requires.
+Some solvers (Debian's toulbar2 1.1.1 among them) misread factors over the
+same variables written in different orders, which a ``<=>`` formula's two
+clauses would otherwise be.
+
+Beside ``net.uai``, :func:`write_uai` writes ``net.uai.names`` (line ``i`` is
+``i Atom(A,B)``: the ground atom of UAI variable ``i``) and, when evidence was
+given, ``net.uai.evid``.  Evidence atoms are not UAI variables: grounding has
+already put their values into the factors (a clause an evidence atom
+satisfies is gone, a false literal is dropped), so the evidence file records
+that no variable of the exported network remains observed (``0``), which is
+what solvers reading the pair expect.
 """
 
 from __future__ import annotations
@@ -15,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from hmlv._io import atomic_output, check_writable
 from hmlv.errors import GroundingError
-from hmlv.ground.network import GroundNetwork
+from hmlv.ground.network import GroundNetwork, canonical_clauses
 
-__all__ = ["MAX_FACTOR_VARS", "uai_lines", "write_uai"]
+__all__ = ["MAX_FACTOR_VARS", "uai_lines", "name_lines", "write_uai"]
 
 #: largest factor scope written (2**k table entries)
 MAX_FACTOR_VARS = 20
@@ -44,15 +57,18 @@ def uai_lines(network: GroundNetwork) -> list[str]:
     """The UAI MARKOV text of ``network``, one list entry per line."""
     scopes: list[np.ndarray] = []
     tables: list[np.ndarray] = []
-    for c in range(network.n_clauses):
-        lits = network.clause_lits(c).astype(np.int64)
-        if len(lits) > MAX_FACTOR_VARS:
-            raise GroundingError(f"ground clause {c} has {len(lits)} literals; the UAI export "
+    ptr, lits, keep = canonical_clauses(network)
+    weight = network.weight[keep]
+    hard = network.hard[keep]
+    for c in range(ptr.shape[0] - 1):
+        cl = lits[ptr[c]:ptr[c + 1]]
+        if len(cl) > MAX_FACTOR_VARS:
+            raise GroundingError(f"a ground clause has {len(cl)} literals; the UAI export "
                                  f"writes factors of at most {MAX_FACTOR_VARS} variables")
-        scopes.append(lits >> 1)
-        tables.append(_clause_table(lits & 1, float(network.weight[c]), bool(network.hard[c])))
+        scopes.append(cl >> 1)
+        tables.append(_clause_table(cl & 1, float(weight[c]), bool(hard[c])))
     for b in range(network.n_blocks):
-        members = network.block_vars[network.block_ptr[b]:network.block_ptr[b + 1]]
+        members = np.sort(network.block_vars[network.block_ptr[b]:network.block_ptr[b + 1]])
         if len(members) > MAX_FACTOR_VARS:
             raise GroundingError(f"block {b} has {len(members)} members; the UAI export "
                                  f"writes factors of at most {MAX_FACTOR_VARS} variables")
@@ -67,23 +83,25 @@ def uai_lines(network: GroundNetwork) -> list[str]:
     return lines
 
 
-def write_uai(network: GroundNetwork, path: str | Path) -> None:
-    """Write ``network`` to ``path`` in UAI MARKOV format (temp file, then rename)."""
-    import os
-    import tempfile
+def name_lines(network: GroundNetwork) -> list[str]:
+    """``i Atom(A,B)`` for every UAI variable ``i`` (the network's variables, in order)."""
+    return [f"{v} {network.atom_name(int(a))}" for v, a in enumerate(network.var_atom.tolist())]
 
+
+def write_uai(network: GroundNetwork, path: str | Path, *, evidence: bool = False) -> list[Path]:
+    """Write ``network`` to ``path`` in UAI MARKOV format, with ``path.names`` beside it
+    and, when ``evidence`` (the network was grounded with evidence), ``path.evid``.
+
+    Every file is written atomically; returns the paths written.
+    """
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                               dir=target.parent if str(target.parent) else ".")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write("\n".join(uai_lines(network)))
+    files = [(target, uai_lines(network)), (Path(f"{target}.names"), name_lines(network))]
+    if evidence:
+        files.append((Path(f"{target}.evid"), ["0"]))
+    for file, _ in files:
+        check_writable(file, "UAI file")
+    for file, lines in files:
+        with atomic_output(file, what="UAI file") as handle:
+            handle.write("\n".join(lines))
             handle.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    return [file for file, _ in files]

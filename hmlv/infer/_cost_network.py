@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hmlv.ground.network import GroundNetwork
+from hmlv.ground.network import GroundNetwork, canonical_clauses
 
 __all__ = ["CostNetwork", "NaryFactor", "cost_network", "state_cost", "MAX_TOTAL"]
 
@@ -84,9 +84,7 @@ class CostNetwork:
 def _clauses(network: GroundNetwork):
     """(lit_ptr, lits, weight, hard): literals sorted in each clause, duplicates merged,
     tautologies dropped (the sorted order of literals is the sorted order of variables)."""
-    from hmlv.infer._sat_common import _canonical_clauses
-
-    lit_ptr, lits, keep = _canonical_clauses(network)
+    lit_ptr, lits, keep = canonical_clauses(network)
     return lit_ptr, lits, network.weight[keep].astype(np.float64), network.hard[keep]
 
 

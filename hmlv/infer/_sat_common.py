@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hmlv.errors import ConfigError
-from hmlv.ground.network import GroundNetwork
+from hmlv.ground.network import GroundNetwork, canonical_clauses
 
 __all__ = ["SatArrays", "Workspace", "prepare", "score_state", "check_queries", "seed_state",
            "formula_arrays"]
@@ -64,34 +64,6 @@ class SatArrays:
     @property
     def n_clauses(self) -> int:
         return int(self.sign.shape[0])
-
-
-def _canonical_clauses(network: GroundNetwork):
-    """(lit_ptr, lits, keep): literals sorted inside each clause, duplicate literals
-    merged, tautologies dropped (``keep`` marks the network clauses left)."""
-    nc = network.n_clauses
-    lits = network.lits.astype(np.int64)
-    lit_ptr = network.lit_ptr.astype(np.int64)
-    keep = np.ones(nc, dtype=bool)
-    if lits.size == 0:
-        return lit_ptr, lits, keep
-    clause_of = np.repeat(np.arange(nc, dtype=np.int64), np.diff(lit_ptr))
-    order = np.lexsort((lits, clause_of))
-    s_lit = lits[order]
-    s_cl = clause_of[order]
-    same_clause = s_cl[1:] == s_cl[:-1]
-    dup = same_clause & (s_lit[1:] == s_lit[:-1])
-    taut = same_clause & ((s_lit[1:] >> 1) == (s_lit[:-1] >> 1)) & ~dup
-    if not dup.any() and not taut.any():
-        return lit_ptr, s_lit, keep
-    keep[s_cl[1:][taut]] = False
-    first = np.ones(lits.size, dtype=bool)
-    first[1:] = ~dup
-    sel = first & keep[s_cl]
-    counts = np.bincount(s_cl[sel], minlength=nc)[keep]
-    new_ptr = np.zeros(int(keep.sum()) + 1, dtype=np.int64)
-    np.cumsum(counts, out=new_ptr[1:])
-    return new_ptr, s_lit[sel], keep
 
 
 _MERGE_LIMIT = 50_000_000   # entries of the key matrix above which clauses are not merged
@@ -144,7 +116,7 @@ def prepare(network: GroundNetwork, merge: bool = True) -> SatArrays:
     if cached is not None:
         return cached
     nv = network.n_vars
-    lit_ptr, lits, keep = _canonical_clauses(network)
+    lit_ptr, lits, keep = canonical_clauses(network)
     weight = network.weight[keep].astype(np.float64)
     hard = network.hard[keep].astype(bool)
     if merge:

@@ -351,5 +351,5 @@ def run_ground_command(program: str, flags: dict) -> GroundNetwork:
                      query_evidence=bool(flags.get("queryEvidence")),
                      mem_limit_kb=mem if mem is not None and mem > 0 else None)
     if flags.get("-uai"):
-        write_uai(network, flags["-uai"])
+        write_uai(network, flags["-uai"], evidence=bool(_split(flags.get("e"))))
     return network
