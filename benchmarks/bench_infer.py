@@ -1,7 +1,8 @@
 """Inference benchmark: hmlv infer beside Alchemy's timings on the shared problems (issue 3).
 
 Runs ``hmlv infer`` on ``../shared/bench/problems/smokers-N`` with ``-bp``,
-``-ms`` and ``-m``, and on ``layer1/layer1-N`` with ``-bp`` and ``-ms``, two ways:
+``-ms`` and ``-m`` (``mws``: ``-m -mws``, MaxWalkSAT), and on ``layer1/layer1-N``
+with ``-bp``, ``-ms`` and ``-m``, two ways:
 
 * *cold*: one ``python -m hmlv.cli infer`` subprocess per run, timed with
   ``/usr/bin/time`` when present, else ``resource.getrusage`` -- what a user of
@@ -18,12 +19,20 @@ the work done (``iters``: BP iterations, ``+`` when BP stopped at convergence --
 Alchemy always runs ``-maxSteps``; MC-SAT samples; MaxWalkSAT flips) and, for BP,
 the wall microseconds of one iteration per ground clause (``us/it/cl``: flat
 when the cost per iteration grows linearly), and the 1-minute load average when
-the row was measured (the machine is shared).
+the row was measured (the machine is shared).  MAP rows add the unsatisfied
+weight of the state, whether toulbar2 proved it optimal (``opt``) or the gap to
+its lower bound, and Alchemy's MaxWalkSAT cost where ``TIMINGS.md`` has it.
+
+``--big 100000,1000000`` then generates smokers-N with the shared
+``gen_smokers.py`` into a temporary folder and times cold runs of
+``--big-methods`` (default ``bp,m``) there: CPU seconds, peak RSS, the run's
+own account (BP: iterations and convergence).
 
 Usage::
 
     python benchmarks/bench_infer.py [--sizes 100,1000,20000] [--methods bp,ms,m]
                                      [--layers 60,200,500] [--shared PATH]
+                                     [--big 100000,1000000] [--big-methods bp,m]
 """
 
 from __future__ import annotations
@@ -42,7 +51,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-FLAG = {"bp": "-bp", "ms": "-ms", "m": "-m"}
+FLAG = {"bp": ["-bp"], "ms": ["-ms"], "m": ["-m"], "mws": ["-m", "-mws"]}
 
 
 def alchemy_table(path: Path, columns: dict[str, int]) -> dict[tuple[int, str], dict]:
@@ -159,12 +168,59 @@ def fmt(x: float | None, spec: str = ".3g") -> str:
     return "-" if x is None else format(x, spec)
 
 
+def alchemy_map_costs(path: Path) -> dict[int, float]:
+    """Alchemy's MaxWalkSAT cost per N (``... flips, cost 203.5`` in ``TIMINGS.md``)."""
+    out = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            found = re.match(r"\|\s*(\d+)\s*\|\s*map\s*\|.*flips, cost ([0-9.]+)", line)
+            if found:
+                out[int(found.group(1))] = float(found.group(2))
+    return out
+
+
+def map_note(err: str, alchemy_cost: float | None = None) -> str:
+    """``  [weight, opt|gap x %, Alchemy weight]`` from a MAP run's summary line, else ''."""
+    weight = re.search(r"total weight of unsatisfied clauses ([0-9.e+-]+)", err)
+    if not weight:
+        return ""
+    gap = re.search(r"gap ([0-9.e+-]+) %", err)
+    how = ("opt" if "proven optimum" in err else f"gap {gap.group(1)} %" if gap
+           else "unproven")
+    alch = "" if alchemy_cost is None else f", Alchemy {alchemy_cost:g}"
+    return f"  [{weight.group(1)}, {how}{alch}]"
+
+
+def big_rows(shared: Path, sizes: list[int], methods: list[str], tmp: Path) -> None:
+    """Cold runs on generated smokers-N (``gen_smokers.py``) of ``sizes`` people."""
+    script = shared / "bench" / "problems" / "gen_smokers.py"
+    if not script.exists():
+        print(f"{script} is absent; no generated sizes", file=sys.stderr)
+        return
+    folder = tmp / "big"
+    folder.mkdir(exist_ok=True)
+    shutil.copy(script, folder / "gen_smokers.py")
+    print("generated smokers-N: cold runs (CPU = user+sys seconds, peak RSS MB)")
+    print(f"{'N':>8} {'method':>6} {'cold CPU':>9} {'hmlv MB':>8} {'load':>5}  account")
+    for n in sizes:
+        subprocess.run([sys.executable, "gen_smokers.py", str(n)], cwd=folder, check=True)
+        for method in methods:
+            args = ["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r",
+                    str(folder / f"s{n}.{method}.result"), "-q", "Smokes,Cancer", *FLAG[method]]
+            cpu, rss, err = run_hmlv(args, folder)
+            account = err.splitlines()[-1] if err else ""
+            print(f"{n:>8} {method:>6} {cpu:>9.2f} {rss:>8.0f} {load():>5}  {account}",
+                  flush=True)
+        for name in (f"smokers-{n}.mln", f"smokers-{n}.db"):
+            (folder / name).unlink()
+
+
 def warm_up(problems: Path, tmp: Path) -> None:
     """One tiny run per method, cold and in-process, so that numba's compile cache is
     filled and this process has imported and loaded everything before timing."""
     for m in FLAG.values():
         args = ["-i", "smokers-10.mln", "-e", "smokers-10.db", "-r", str(tmp / "w.result"),
-                "-q", "Smokes,Cancer", m]
+                "-q", "Smokes,Cancer", *m]
         run_hmlv(args, problems)
         run_in_process(args, problems)
 
@@ -175,6 +231,8 @@ def main(argv=None) -> int:
     ap.add_argument("--methods", default="bp,ms,m")
     ap.add_argument("--layers", default="60,200,500")
     ap.add_argument("--shared", default=str(REPO.parent / "shared"))
+    ap.add_argument("--big", default="", help="generated smokers sizes, e.g. 100000,1000000")
+    ap.add_argument("--big-methods", default="bp,m")
     opts = ap.parse_args(argv)
     shared = Path(opts.shared)
     problems = shared / "bench" / "problems"
@@ -183,6 +241,7 @@ def main(argv=None) -> int:
         print(f"{problems} is absent; nothing to benchmark", file=sys.stderr)
         return 1
     small = alchemy_table(alchemy / "TIMINGS.md", {"cpu": 4, "rss": 5})
+    alchemy_cost = alchemy_map_costs(alchemy / "TIMINGS.md")
     large = alchemy_table(alchemy / "TIMINGS-large.md", {"cpu": 3, "rss": 4})
     ref = {**small, **large}
     layer_ref = alchemy_table(problems / "layer1" / "ALCHEMY.md", {"cpu": 3, "rss": 4,
@@ -194,12 +253,13 @@ def main(argv=None) -> int:
               "one CLI process, inproc = one API call after warm-up; ratio = hmlv/Alchemy)")
         print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
               f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'BP maxdiff':>12} "
-              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses")
+              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses  [MAP weight, "
+              "optimum or gap, Alchemy's MAP weight]")
         for n in [int(x) for x in opts.sizes.split(",") if x]:
             for method in [m for m in opts.methods.split(",") if m]:
                 out = tmp / f"s{n}.{method}.result"
                 args = ["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r", str(out),
-                        "-q", "Smokes,Cancer", FLAG[method]]
+                        "-q", "Smokes,Cancer", *FLAG[method]]
                 cpu, rss, err = run_hmlv(args, problems)
                 inproc, run = run_in_process(args, problems)
                 iters, per = work(run)
@@ -214,18 +274,19 @@ def main(argv=None) -> int:
                 print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
                       f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
                       f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {iters:>8} {per:>8} "
-                      f"{load():>5}  {size}", flush=True)
+                      f"{load():>5}  {size}{map_note(err, alchemy_cost.get(n))}", flush=True)
         print()
         print("layer1-N: hmlv infer -q lstructure (Alchemy grounds every pair)")
         print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "
               f"{'r.cold':>7} {'r.inpr':>7} {'hmlv MB':>8} {'Alch MB':>8} {'maxdiff':>12} "
-              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses")
+              f"{'iters':>8} {'us/it/cl':>8} {'load':>5}  ground atoms/clauses  [MAP weight, "
+              "optimum or gap]")
         layer_dir = problems / "layer1"
         for n in [int(x) for x in opts.layers.split(",") if x]:
-            for method in ("bp", "ms"):
+            for method in ("bp", "ms", "m"):
                 out = tmp / f"l{n}.{method}.result"
                 args = ["-i", f"layer1-{n}.mln", "-e", f"layer1-{n}.db", "-r", str(out),
-                        "-q", "lstructure", FLAG[method]]
+                        "-q", "lstructure", *FLAG[method]]
                 cpu, rss, err = run_hmlv(args, layer_dir)
                 inproc, run = run_in_process(args, layer_dir)
                 iters, per = work(run)
@@ -238,7 +299,11 @@ def main(argv=None) -> int:
                 print(f"{n:>6} {method:>6} {cpu:>9.2f} {inproc:>7.3f} {fmt(a.get('cpu')):>9} "
                       f"{ratio(cpu, a.get('cpu')):>7} {ratio(inproc, a.get('cpu')):>7} "
                       f"{rss:>8.0f} {fmt(a.get('rss')):>8} {diff:>12} {iters:>8} {per:>8} "
-                      f"{load():>5}  {size}", flush=True)
+                      f"{load():>5}  {size}{map_note(err)}", flush=True)
+        if opts.big:
+            print()
+            big_rows(shared, [int(x) for x in opts.big.split(",") if x],
+                     [m for m in opts.big_methods.split(",") if m], tmp)
     return 0
 
 

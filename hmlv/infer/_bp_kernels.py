@@ -211,8 +211,9 @@ def iterate(n_steps, lit_ptr, edge_var, edge_neg, weight, block_ptr, block_var,
 
     Returns
     -------
-    (steps done, consecutive iterations below the threshold, last max belief
-    change, last max factor-message change, converged flag)
+    (steps done, consecutive iterations below the threshold, max belief change
+    and max factor-message change of the last iteration computed (without
+    damping, the last odd one), converged flag)
     """
     n_edges = f2n.shape[0]
     n_bedges = bf2n.shape[0]
@@ -225,15 +226,17 @@ def iterate(n_steps, lit_ptr, edge_var, edge_neg, weight, block_ptr, block_var,
         steps += 1
         if paired:
             if (first_step + i) % 2 == 0:
-                # an even iteration repeats the previous one's factor messages
-                max_diff = 0.0
-                max_msg = 0.0
+                # an even iteration repeats the previous one's factor messages: its
+                # belief change, 0, counts as Alchemy counts it, but the change
+                # reported stays the last computed iteration's
+                step_diff = 0.0
             else:
                 max_msg = _paired_step(lit_ptr, edge_var, edge_neg, weight, block_ptr,
                                        block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
                                        new_bf2n, logq)
                 max_diff = _belief_change(msgprod, prev_belief)
-            if max_diff < conv_thresh:
+                step_diff = max_diff
+            if step_diff < conv_thresh:
                 conv_count += 1
             else:
                 conv_count = 0

@@ -263,10 +263,12 @@ def iterate(n_steps, plan: Plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgp
     for i in range(n_steps):
         steps += 1
         computed = not (paired and (first_step + i) % 2 == 0)
+        step_diff = None
         if not computed:
-            # an even iteration repeats the previous one's factor messages
-            max_diff = 0.0
-            max_msg = 0.0
+            # an even iteration repeats the previous one's factor messages: its belief
+            # change, 0, counts as Alchemy counts it; the change reported stays the
+            # last computed iteration's
+            step_diff = 0.0
         elif paired:
             # the new factor messages go straight into f2n (new_f2n is only scratch),
             # each slice compared with the message it replaces
@@ -289,7 +291,7 @@ def iterate(n_steps, plan: Plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgp
             bf2n[:] = new_bf2n
             msgprod[:] = _sum_messages(plan, f2n, bf2n)
             max_diff = _belief_change(msgprod, prev_belief)
-        if max_diff < conv_thresh:
+        if (max_diff if step_diff is None else step_diff) < conv_thresh:
             conv_count += 1
         else:
             conv_count = 0

@@ -126,8 +126,9 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     InferenceResult
         ``marginals``; ``converged`` and ``n_iter`` by Alchemy's rule;
         ``extra["max_belief_change"]`` and ``extra["max_message_change"]`` of
-        the last iteration; ``formula_probabilities`` as products of the
-        conjuncts' beliefs.
+        the last iteration computed (without damping, an even iteration only
+        repeats the odd one before it, so the last odd one);
+        ``formula_probabilities`` as products of the conjuncts' beliefs.
     """
     options = options or Options()
     _check(options)
@@ -195,14 +196,23 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
             break
     marginals = final_beliefs(msgprod, bool(options.alchemy_beliefs))
     elapsed = time.perf_counter() - start
-    how = "converged" if converged else "did not converge"
+    if converged:
+        message = f"BP converged after {done} iterations (last max belief change {max_diff:.3g})"
+    else:
+        message = (f"BP did not converge after {done} iterations (max belief change "
+                   f"{max_diff:.3g} at the last iteration computed")
+        if options.damping == 0.0 and done > 1:
+            # the flooding schedule repeats every odd iteration's messages in the next one
+            message += (f", {done if done % 2 else done - 1}; an even iteration repeats "
+                        "the odd one before it; try --damping 0.5")
+        message += ")"
     return InferenceResult(
         method="bp",
         marginals=marginals,
         state=None,
         converged=converged,
         n_iter=done,
-        message=f"BP {how} after {done} iterations (last max belief change {max_diff:.3g})",
+        message=message,
         timings={"infer": elapsed},
         formula_probabilities=independent_formula_probabilities(network, marginals),
         extra={"max_belief_change": float(max_diff), "max_message_change": float(max_msg)},

@@ -17,11 +17,13 @@ greedy move that would break a satisfied hard clause is scored ``-inf``
 (Alchemy's rule: such moves are taken only when nothing else is possible,
 and never by the random or SampleSat heuristics).  Since one hard clause
 outweighs all soft ones, the returned state breaks as few hard clauses as the
-walk could manage, and none when it found a way.  hmlv's addition: unless
-``break_hard``, each try first walks on the hard clauses alone (tabu, up to
-``max_steps`` flips) and starts the full walk from there, so a satisfiable
-set of hard clauses is kept even in large networks where Alchemy's walk from
-a random state never repairs them all.
+walk could manage, and none when it found a way.  hmlv's additions, unless
+``break_hard``: the atoms that the hard clauses force (unit propagation from
+the hard unit clauses, through hard clauses and blocks) are fixed before the
+walk and never flipped; and each try first walks on the hard clauses alone
+(tabu, up to ``max_steps`` flips) and starts the full walk from there, so a
+satisfiable set of hard clauses is kept even in large networks where
+Alchemy's walk from a random state never repairs them all.
 
 The walk runs on Alchemy's clause form (soft unit clauses made positive,
 identical clauses merged; :func:`hmlv.infer._sat_common.prepare`), which
@@ -53,7 +55,7 @@ from hmlv.infer._sat_common import (
 )
 from hmlv.infer.result import InferenceResult
 
-__all__ = ["Options", "run", "solve"]
+__all__ = ["Options", "run", "solve", "propagate_hard"]
 
 _HEURISTICS = {0: "random", 1: "best", 2: "tabu", 3: "samplesat"}
 _CHUNK = 200_000   # flips between two progress calls
@@ -155,9 +157,29 @@ def _satisfy_hard_first(a: SatArrays, ws: Workspace, o: Options, rs: np.ndarray,
     return flips
 
 
+def propagate_hard(a: SatArrays, ws: Workspace) -> int:
+    """Fix in ``ws.fixed`` the atoms that the hard clauses and blocks force (unit
+    propagation from the hard unit clauses); returns how many.
+
+    Every state satisfying the hard clauses has these values, so the walk never
+    needs to flip them.  On a contradiction (the hard clauses cannot all hold)
+    nothing is fixed and 0 is returned: the walk then breaks as few as it can.
+    """
+    if not a.hard.any():
+        return 0
+    ok = K.unit_propagate(a.lit_ptr, a.lits, a.occ_ptr, a.occ, a.sign, a.hard, ws.fixed,
+                          ws.satfix, ws.nff, a.block_of, a.block_ptr, a.block_vars, ws.bnff,
+                          ws.bft, ws.queue, ws.qc)
+    if not ok:
+        ws.fixed[:] = 0
+        return 0
+    return int(np.count_nonzero(ws.fixed))
+
+
 def solve(a: SatArrays, ws: Workspace, options: Options, rs: np.ndarray, *,
           alive: np.ndarray | None = None,
-          progress: Callable[[int, int], None] | None = None) -> tuple[int, bool]:
+          progress: Callable[[int, int], None] | None = None,
+          keep_fixed: bool = False) -> tuple[int, bool]:
     """Run MaxWalkSAT on prepared arrays; the best state ends in ``ws.low``.
 
     ``alive`` restricts the walk to some clauses (MC-SAT's start uses the
@@ -166,7 +188,8 @@ def solve(a: SatArrays, ws: Workspace, options: Options, rs: np.ndarray, *,
     flips) and starts from the best state found there (hmlv's addition:
     Alchemy starts from a random state, where the many soft clauses can keep
     the walk from ever repairing the hard ones).  Returns ``(total flips, whether a try reached
-    the target)``.
+    the target)``.  With ``keep_fixed`` the atoms fixed in ``ws.fixed`` (see
+    :func:`propagate_hard`) keep their values; otherwise every atom is free.
     """
     if alive is None:
         alive = np.ones(a.n_clauses, dtype=bool)
@@ -176,7 +199,8 @@ def solve(a: SatArrays, ws: Workspace, options: Options, rs: np.ndarray, *,
     flips = 0
     succeeded = False
     ws.fs[K.FS_LOW] = np.inf
-    ws.fixed[:] = 0
+    if not keep_fixed:
+        ws.fixed[:] = 0
     for _ in range(o.tries):
         K.finish_low(ws.x, ws.low, ws.flip_log, ws.st)
         ws.random_state(a, rs)
@@ -216,7 +240,8 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     InferenceResult
         ``state`` (int8 per variable), ``unsat_weight``, ``hard_violated``,
         ``n_iter`` = flips, ``converged`` = a try reached ``target_weight``;
-        ``extra["hard_weight"]`` is the cost given to a bad hard clause.
+        ``extra["hard_weight"]`` is the cost given to a bad hard clause,
+        ``extra["fixed_by_hard"]`` the atoms unit propagation fixed.
     """
     options = options or Options()
     if rng is None:
@@ -226,7 +251,8 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     a = prepare(network)
     ws = Workspace(a)
     rs = seed_state(rng)
-    flips, succeeded = solve(a, ws, options, rs, progress=progress)
+    fixed = 0 if options.break_hard else propagate_hard(a, ws)
+    flips, succeeded = solve(a, ws, options, rs, progress=progress, keep_fixed=fixed > 0)
     state = ws.low.copy()
     unsat, hard_bad = score_state(network, state)
     message = (f"MaxWalkSAT ({_HEURISTICS[options.heuristic]}): {flips} flips, "
@@ -241,5 +267,5 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
         timings={"infer": time.perf_counter() - start},
         unsat_weight=unsat,
         hard_violated=hard_bad,
-        extra={"hard_weight": a.hard_weight},
+        extra={"hard_weight": a.hard_weight, "fixed_by_hard": fixed},
     )

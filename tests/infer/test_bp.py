@@ -361,3 +361,19 @@ def test_damped_schedule_matches_plain_alchemy_bp(n_iter):
               damping=0.3)
     np.testing.assert_allclose(res.marginals, _reference_bp(net, n_iter, damping=0.3),
                                atol=1e-9)
+
+
+@pytest.mark.parametrize("engine", ["numpy", "numba"])
+def test_unconverged_report_gives_the_last_computed_change(engine):
+    # without damping an even iteration repeats the odd one before it (belief change 0):
+    # a run stopped at an even iteration reports the change of the odd one before it,
+    # not that 0, and says so
+    net = random_network(5, n_vars=8, n_clauses=20, max_len=3, weight_scale=4.0)
+    odd = _bp(net, max_steps=5, engine=engine, stop_on_convergence=False)
+    even = _bp(net, max_steps=6, engine=engine, stop_on_convergence=False)
+    assert not even.converged
+    assert odd.extra["max_belief_change"] > 1e-3
+    assert even.extra["max_belief_change"] == odd.extra["max_belief_change"]
+    assert "did not converge after 6 iterations" in even.message
+    assert "at the last iteration computed, 5" in even.message
+    np.testing.assert_array_equal(odd.marginals, even.marginals)

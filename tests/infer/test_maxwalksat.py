@@ -204,3 +204,23 @@ def test_bad_options():
         maxwalksat.Options(maxSteps=10)
     with pytest.raises(ConfigError):
         maxwalksat.run(GroundNetwork.from_clauses(1, [[1]], [1.0]), None, None, None)
+
+
+def test_atoms_forced_by_hard_clauses_are_fixed_before_the_walk():
+    # x1 hard, x_i => x_{i+1} hard, and a soft pull of 5 towards false on every atom: the
+    # hard clauses force all ten atoms true, so even a walk of one flip returns them true
+    n = 10
+    clauses = [[1]] + [[-i, i + 1] for i in range(1, n)] + [[-i] for i in range(1, n + 1)]
+    hard = [True] * n + [False] * n
+    weights = [10.0] * n + [5.0] * n
+    net = GroundNetwork.from_clauses(n, clauses, weights, hard=hard)
+    res = maxwalksat.run(net, None, maxwalksat.Options(max_steps=1), np.random.default_rng(4))
+    assert res.extra["fixed_by_hard"] == n
+    assert res.state.tolist() == [1] * n
+    assert res.hard_violated == 0 and res.unsat_weight == pytest.approx(5.0 * n)
+    # contradictory hard clauses fix nothing; the walk breaks as few as it can
+    bad = GroundNetwork.from_clauses(2, [[1], [-1], [2]], [10.0, 10.0, 1.0],
+                                     hard=[True, True, False])
+    res = maxwalksat.run(bad, None, maxwalksat.Options(max_steps=500), np.random.default_rng(4))
+    assert res.extra["fixed_by_hard"] == 0
+    assert res.hard_violated == 1 and res.unsat_weight == 0.0
