@@ -267,3 +267,24 @@ def test_memory_limit_flag_gives_located_error(case):
     assert "big.mln:4:1: error: grounding formula 'R(x,y,z)'" in res.output
     assert "2.16e+05 ground clauses" in res.output
     assert not (case / "out.result").exists()
+
+
+def test_map_is_exact_by_default_and_mws_keeps_maxwalksat(case):
+    from hmlv.infer._toulbar_solvers import binary_path, have_module
+
+    if not have_module() and binary_path() is None:
+        pytest.skip("neither pytoulbar2 nor the toulbar2 program is installed")
+
+    def weight(output):
+        return float(re.search(r"total weight of unsatisfied clauses ([0-9.e+-]+)",
+                               output).group(1))
+
+    res = infer("-e", "ev.db", "-q", "Smokes,Cancer", "-m")
+    assert res.exit_code == 0, res.output
+    assert "toulbar2" in res.output and "proven optimum" in res.output
+    res_exact = infer("-e", "ev.db", "-q", "Smokes,Cancer", "-m", "-exact")
+    assert res_exact.exit_code == 0, res_exact.output
+    assert weight(res.output) == pytest.approx(weight(res_exact.output), abs=1e-9)
+    res = infer("-e", "ev.db", "-q", "Smokes,Cancer", "-m", "-mws")
+    assert res.exit_code == 0, res.output
+    assert "MaxWalkSAT (tabu)" in res.output

@@ -31,3 +31,8 @@ def test_unknown_api_option_is_a_config_error_with_suggestion():
 
     with pytest.raises(ConfigError, match="did you mean 'max_steps'"):
         build_options(get_method("bp"), "bp", {"max_step": 3})
+
+
+def test_exact_map_takes_its_time_limit_and_fallback_flips():
+    o = opts("toulbar2", maxSeconds=5.0, mwsMaxSteps=7000, maxSteps=300, tries=2)
+    assert (o.max_seconds, o.mws_max_steps, o.tries) == (5.0, 7000, 2)
