@@ -35,12 +35,29 @@ LOG_PATH_WEIGHT = 12.0
 @dataclass(frozen=True)
 class _ClauseGroup:
     # one column per clause, one row per literal position: every row is contiguous
-    edges: np.ndarray   # int64 (k, n): edge index of each clause's literals, in order
+    edges: np.ndarray | None   # int64 (k, n): edge of each clause's literals, in order;
+    #                            None when the group's edges are base + j*n + c
     sign: np.ndarray    # float64 (k, n): +1 for a positive literal, -1 for a negative one
     em: np.ndarray      # float64 (1, n): expm1(-w)
     weight: np.ndarray  # float64 (n,)
     big: np.ndarray     # int64: rows whose weight is above LOG_PATH_WEIGHT
     const: np.ndarray | None = None  # unit clauses: their message never changes
+    base: int = -1      # first edge of a contiguous group (edges is None)
+
+    @property
+    def n(self) -> int:
+        return int(self.sign.shape[1])
+
+    def view(self, arr: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """``arr[edges[:, lo:hi]]`` of a contiguous group, as a view."""
+        k, n = self.sign.shape
+        return arr[self.base:self.base + k * n].reshape(k, n)[:, lo:hi]
+
+    def take(self, arr: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """``arr`` at the edges of clauses ``lo:hi`` (a view when contiguous)."""
+        if self.edges is None:
+            return self.view(arr, lo, hi)
+        return arr[self.edges[:, lo:hi]]
 
 
 @dataclass(frozen=True)
@@ -56,6 +73,9 @@ class Plan:
     blocks: tuple[_BlockGroup, ...]
     all_vars: np.ndarray    # int64: edge_var then block_var (one bincount for msgprod)
     n_vars: int
+    #: with a contiguous layout, the network's edge of each plan edge (else None):
+    #: the state arrays are then indexed by plan edge
+    perm: np.ndarray | None = None
 
 
 def _rows_by_length(ptr: np.ndarray) -> list[tuple[int, np.ndarray]]:
@@ -69,29 +89,50 @@ def _rows_by_length(ptr: np.ndarray) -> list[tuple[int, np.ndarray]]:
 
 def make_plan(lit_ptr: np.ndarray, edge_neg: np.ndarray, weight: np.ndarray,
               block_ptr: np.ndarray, edge_var: np.ndarray, block_var: np.ndarray,
-              n_vars: int) -> Plan:
-    """Group clauses and blocks by length (vectorised; no loop over factors)."""
+              n_vars: int, contiguous: bool = False) -> Plan:
+    """Group clauses and blocks by length (vectorised; no loop over factors).
+
+    With ``contiguous``, the plan numbers the edges afresh so that row ``j`` of
+    every group is one contiguous run (the group's clauses ordered by the
+    variable of their first literal, for locality): messages are then read and
+    written through views instead of gathers.  ``Plan.perm`` maps the new edge
+    numbers to the network's, and the caller indexes its edge state arrays by
+    the new numbers (messages per clause and variable, so the results are the
+    same).
+    """
     clauses = []
+    perm_parts = []
+    base = 0
     for k, rows in _rows_by_length(lit_ptr):
+        if contiguous:
+            rows = rows[np.argsort(edge_var[lit_ptr[rows]], kind="stable")]
         edges = np.arange(k, dtype=np.int64)[:, None] + lit_ptr[rows][None, :]
         w = weight[rows]
         group = _ClauseGroup(
-            edges=edges, sign=1.0 - 2.0 * edge_neg[edges].astype(np.float64),
+            edges=None if contiguous else edges,
+            sign=1.0 - 2.0 * edge_neg[edges].astype(np.float64),
             em=np.expm1(-w)[None, :], weight=w,
-            big=np.flatnonzero(w > LOG_PATH_WEIGHT))
+            big=np.flatnonzero(w > LOG_PATH_WEIGHT), base=base if contiguous else -1)
+        if contiguous:
+            perm_parts.append(edges.ravel())
+            base += edges.size
         if k == 1:
             # a unit clause's message depends on its weight only: the kernels' formula
             # with empty leave-one-out products (1, or log 1 = 0 on the log path)
             msg = _unit_messages(group)
             group = _ClauseGroup(group.edges, group.sign, group.em, group.weight, group.big,
-                                 const=msg)
+                                 const=msg, base=group.base)
         clauses.append(group)
+    perm = None
+    if contiguous:
+        perm = (np.concatenate(perm_parts) if perm_parts else np.zeros(0, dtype=np.int64))
+        edge_var = edge_var[perm]
     blocks = []
     for k, rows in _rows_by_length(block_ptr):
         edges = block_ptr[rows][:, None] + np.arange(k, dtype=np.int64)[None, :]
         blocks.append(_BlockGroup(edges=edges))
     return Plan(tuple(clauses), tuple(blocks), np.concatenate([edge_var, block_var]),
-                int(n_vars))
+                int(n_vars), perm)
 
 
 def _softplus(x: np.ndarray) -> np.ndarray:
@@ -121,9 +162,8 @@ def _slice_messages(g: _ClauseGroup, n2f: np.ndarray, lo: int, hi: int) -> np.nd
     The leave-one-out products are built row by row in the kernels' order (prefix
     from the left, suffix from the right, then prefix * suffix * em).
     """
-    edges, sign = g.edges[:, lo:hi], g.sign[:, lo:hi]
-    q = n2f[edges]
-    q *= sign
+    sign = g.sign[:, lo:hi]
+    q = g.take(n2f, lo, hi) * sign
     np.exp(q, out=q)
     q += 1.0
     np.divide(1.0, q, out=q)  # P(literal false)
@@ -144,7 +184,7 @@ def _slice_messages(g: _ClauseGroup, n2f: np.ndarray, lo: int, hi: int) -> np.nd
     big = g.big[np.searchsorted(g.big, lo):np.searchsorted(g.big, hi)] - lo
     if big.size:
         # large positive weights: leave-one-out sums of log P(literal false)
-        db = n2f[edges[:, big]]
+        db = g.take(n2f, lo, hi)[:, big]
         lq = np.where(sign[:, big] < 0.0, -_softplus(-db), -_softplus(db))
         total = np.zeros(lq.shape[1])
         for j in range(k):
@@ -165,13 +205,18 @@ def clause_messages(plan: Plan, n2f: np.ndarray, out: np.ndarray) -> float:
     """
     change = 0.0
     for g in plan.clauses:
-        n = g.edges.shape[1]
+        n = g.n
         for lo in range(0, n, _CHUNK):
             hi = min(lo + _CHUNK, n)
-            edges = g.edges[:, lo:hi]
             msg = g.const[:, lo:hi] if g.const is not None else _slice_messages(g, n2f, lo, hi)
-            change = max(change, _largest_change(msg, out[edges]))
-            out[edges] = msg
+            if g.edges is None:
+                view = g.view(out, lo, hi)
+                change = max(change, _largest_change(msg, view))
+                view[...] = msg
+            else:
+                edges = g.edges[:, lo:hi]
+                change = max(change, _largest_change(msg, out[edges]))
+                out[edges] = msg
     return change
 
 

@@ -170,12 +170,15 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
                 first_step)
         final_beliefs = kernels.beliefs
     else:
+        # edges renumbered so that every group's messages are contiguous runs (the
+        # state arrays, all zero here, are indexed by the plan's edges from now on)
         plan = _bp_numpy.make_plan(lit_ptr, edge_neg, weight, block_ptr, edge_var, block_var,
-                                   network.n_vars)
+                                   network.n_vars, contiguous=True)
+        plan_var = edge_var[plan.perm]
 
         def step(n_steps, conv_count, first_step):
             return _bp_numpy.iterate(
-                n_steps, plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
+                n_steps, plan, plan_var, block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
                 new_bf2n, prev_belief, float(options.damping), float(options.conv_thresh),
                 int(options.conv_iterations), bool(options.stop_on_convergence), conv_count,
                 first_step)
