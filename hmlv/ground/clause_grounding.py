@@ -70,6 +70,26 @@ def _satisfied(model: CompiledModel, world: World, literal: Literal, bound: Bind
     return (codes == FALSE) | (codes == BLOCKED)
 
 
+def _possible_ids(pt) -> np.ndarray:
+    """``pt.possible_tuples()``: sorted local ids of the true and unknown atoms.
+
+    For sparse truth the two id lists are each sorted and distinct already, so
+    one sort of both replaces ``np.union1d``'s hashing (seconds at millions of
+    evidence atoms).
+    """
+    if pt.dense is not None:
+        return pt.possible_tuples()
+    if not len(pt.unknown_ids):
+        return np.asarray(pt.true_ids, dtype=np.int64)
+    if not len(pt.true_ids):
+        return np.asarray(pt.unknown_ids, dtype=np.int64)
+    ids = np.concatenate([pt.true_ids, pt.unknown_ids]).astype(np.int64, copy=False)
+    ids.sort()
+    keep = np.ones(len(ids), dtype=bool)
+    keep[1:] = ids[1:] != ids[:-1]
+    return ids[keep]
+
+
 def _driver_table(world: World, literal: Literal) -> Bindings | None:
     """Possible tuples of a negative closed-world literal, keyed by variable.
 
@@ -77,7 +97,7 @@ def _driver_table(world: World, literal: Literal) -> Bindings | None:
     an empty table means the clause has no unsettled grounding.
     """
     pt = world.truth(literal)
-    local = pt.possible_tuples()
+    local = _possible_ids(pt)
     if not pt.shape:
         cols: list[np.ndarray] = []
     else:

@@ -216,7 +216,11 @@ def _sorted_unique(values: np.ndarray, bound: int) -> np.ndarray:
         mark = np.zeros(bound, dtype=bool)
         mark[values] = True
         return np.flatnonzero(mark).astype(np.int64)
-    return np.unique(values)
+    # a sort and a neighbour test: np.unique hashes int64 keys, several times slower here
+    ordered = np.sort(values).astype(np.int64, copy=False)
+    keep = np.ones(len(ordered), dtype=bool)
+    keep[1:] = ordered[1:] != ordered[:-1]
+    return ordered[keep]
 
 
 def ground(model: CompiledModel, evidence: Evidence, *,
