@@ -181,6 +181,7 @@ class Workspace:
         self.fs = np.zeros(K.FS_SIZE, dtype=np.float64)
         self.fs[K.FS_LOW] = np.inf
         self.fs[K.FS_HARDWT] = a.hard_weight
+        self.fs[K.FS_NOISE] = 50.0
         # SampleSAT: live clauses, unit propagation, unit costs, counters
         self.alive = np.ones(nc, dtype=bool)
         self.satfix = np.zeros(nc, dtype=bool)

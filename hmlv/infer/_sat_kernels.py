@@ -53,7 +53,8 @@ ST_SIZE = 11
 FS_SOFT = 0        # cost of bad soft live clauses
 FS_LOW = 1         # cost of the low state
 FS_HARDWT = 2      # cost of one bad hard clause
-FS_SIZE = 3
+FS_NOISE = 3       # percent of noisy (random-walk) moves; Alchemy's fixed 50
+FS_SIZE = 4
 
 # --- packed clause state ``cs`` ---------------------------------------------
 _NT_MASK = np.int64((1 << 24) - 1)
@@ -517,7 +518,7 @@ def _pick(heuristic, rs, target, break_hard, tabu_length, sa_ratio, sa_temp, lat
         heur = HEUR_TABU
     if nf == 0:
         return
-    noisy = rand_int(rs, 100) < 50
+    noisy = rand_int(rs, 100) < fs[FS_NOISE]
     if heur == HEUR_BEST and noisy:
         heur = HEUR_RANDOM
     c = false_list[rand_int(rs, nf)]

@@ -90,6 +90,9 @@ class Options:
         [``-saTemperature``, 80].
     late_sa : bool
         Heuristic 3 anneals only at a solution [``-lateSa``, true].
+    noise : int
+        Percent of moves that are random walk moves (heuristic 1) or pick any
+        allowed atom of the clause (tabu) instead of the best; Alchemy's fixed 50.
     """
 
     max_steps: int = 1_000_000
@@ -101,6 +104,7 @@ class Options:
     sa_ratio: int = 50
     sa_temperature: int = 80
     late_sa: bool = True
+    noise: int = 50
 
     def __post_init__(self) -> None:
         if self.max_steps < 0:
@@ -113,6 +117,8 @@ class Options:
             raise ConfigError(f"tabu_length must be >= 0, got {self.tabu_length}")
         if not 0 <= self.sa_ratio <= 100:
             raise ConfigError(f"sa_ratio must be a percentage, got {self.sa_ratio}")
+        if not 0 <= self.noise <= 100:
+            raise ConfigError(f"noise must be a percentage, got {self.noise}")
         if self.sa_temperature <= 0:
             raise ConfigError(f"sa_temperature must be > 0, got {self.sa_temperature}")
 
@@ -199,6 +205,7 @@ def solve(a: SatArrays, ws: Workspace, options: Options, rs: np.ndarray, *,
     flips = 0
     succeeded = False
     ws.fs[K.FS_LOW] = np.inf
+    ws.fs[K.FS_NOISE] = float(o.noise)
     if not keep_fixed:
         ws.fixed[:] = 0
     for _ in range(o.tries):

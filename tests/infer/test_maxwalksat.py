@@ -224,3 +224,20 @@ def test_atoms_forced_by_hard_clauses_are_fixed_before_the_walk():
     res = maxwalksat.run(bad, None, maxwalksat.Options(max_steps=500), np.random.default_rng(4))
     assert res.extra["fixed_by_hard"] == 0
     assert res.hard_violated == 1 and res.unsat_weight == 0.0
+
+
+def test_noise_is_a_percentage_and_fifty_is_alchemys_walk():
+    from oracle import random_network
+
+    net = random_network(6, n_vars=9, n_clauses=20, max_len=3)
+    runs = [maxwalksat.run(net, None, maxwalksat.Options(max_steps=3000, **kw),
+                           np.random.default_rng(8)) for kw in ({}, {"noise": 50}, {"noise": 0})]
+    np.testing.assert_array_equal(runs[0].state, runs[1].state)
+    assert runs[0].n_iter == runs[1].n_iter
+    # without noise the tabu walk still reaches the optimum of this small network
+    from hmlv.infer import exact
+
+    truth = exact.run(net, None, exact.Options(), None)
+    assert runs[2].unsat_weight == pytest.approx(truth.unsat_weight, abs=1e-9)
+    with pytest.raises(ConfigError, match="noise"):
+        maxwalksat.Options(noise=101)
