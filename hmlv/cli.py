@@ -298,7 +298,7 @@ def run_ground_command(program: str, flags) -> object:
     model, evidence = load_model([program] + flags.split("i"), flags.split("e"))
     network = ground(model, evidence, items, _ground_options(flags, not flags.no_prune))
     if flags.uai:
-        write_uai(network, flags.uai)
+        write_uai(network, flags.uai, evidence=bool(flags.split("e")))
     return network
 
 

@@ -29,6 +29,7 @@ METHODS: dict[str, str] = {
     "lifted_bp": "hmlv.infer.lifted_bp",
     "mcsat": "hmlv.infer.mcsat",
     "maxwalksat": "hmlv.infer.maxwalksat",
+    "toulbar2": "hmlv.infer.toulbar",
     "gibbs": "hmlv.infer.gibbs",
     "exact": "hmlv.infer.exact",
 }

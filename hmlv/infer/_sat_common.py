@@ -2,7 +2,9 @@
 
 Shared by :mod:`hmlv.infer.maxwalksat`, :mod:`hmlv.infer.samplesat` and
 :mod:`hmlv.infer.mcsat`; the loops themselves are in
-:mod:`hmlv.infer._sat_kernels`.
+:mod:`hmlv.infer._sat_kernels`, imported only when a walk runs (numba's start-up
+is spared to callers that only need the prepared arrays, such as the exact MAP
+solver).
 
 Conventions
 -----------
@@ -28,8 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hmlv.errors import ConfigError
-from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _sat_kernels as K
+from hmlv.ground.network import GroundNetwork, canonical_clauses
 
 __all__ = ["SatArrays", "Workspace", "prepare", "score_state", "check_queries", "seed_state",
            "formula_arrays"]
@@ -63,34 +64,6 @@ class SatArrays:
     @property
     def n_clauses(self) -> int:
         return int(self.sign.shape[0])
-
-
-def _canonical_clauses(network: GroundNetwork):
-    """(lit_ptr, lits, keep): literals sorted inside each clause, duplicate literals
-    merged, tautologies dropped (``keep`` marks the network clauses left)."""
-    nc = network.n_clauses
-    lits = network.lits.astype(np.int64)
-    lit_ptr = network.lit_ptr.astype(np.int64)
-    keep = np.ones(nc, dtype=bool)
-    if lits.size == 0:
-        return lit_ptr, lits, keep
-    clause_of = np.repeat(np.arange(nc, dtype=np.int64), np.diff(lit_ptr))
-    order = np.lexsort((lits, clause_of))
-    s_lit = lits[order]
-    s_cl = clause_of[order]
-    same_clause = s_cl[1:] == s_cl[:-1]
-    dup = same_clause & (s_lit[1:] == s_lit[:-1])
-    taut = same_clause & ((s_lit[1:] >> 1) == (s_lit[:-1] >> 1)) & ~dup
-    if not dup.any() and not taut.any():
-        return lit_ptr, s_lit, keep
-    keep[s_cl[1:][taut]] = False
-    first = np.ones(lits.size, dtype=bool)
-    first[1:] = ~dup
-    sel = first & keep[s_cl]
-    counts = np.bincount(s_cl[sel], minlength=nc)[keep]
-    new_ptr = np.zeros(int(keep.sum()) + 1, dtype=np.int64)
-    np.cumsum(counts, out=new_ptr[1:])
-    return new_ptr, s_lit[sel], keep
 
 
 _MERGE_LIMIT = 50_000_000   # entries of the key matrix above which clauses are not merged
@@ -143,7 +116,7 @@ def prepare(network: GroundNetwork, merge: bool = True) -> SatArrays:
     if cached is not None:
         return cached
     nv = network.n_vars
-    lit_ptr, lits, keep = _canonical_clauses(network)
+    lit_ptr, lits, keep = canonical_clauses(network)
     weight = network.weight[keep].astype(np.float64)
     hard = network.hard[keep].astype(bool)
     if merge:
@@ -186,6 +159,8 @@ class Workspace:
     """Every mutable array a walk needs, allocated once per run."""
 
     def __init__(self, a: SatArrays) -> None:
+        from hmlv.infer import _sat_kernels as K
+
         nv, nc, nb = a.n_vars, a.n_clauses, a.block_ptr.shape[0] - 1
         self.x = np.zeros(nv, dtype=np.int8)
         self.low = np.zeros(nv, dtype=np.int8)
@@ -206,6 +181,7 @@ class Workspace:
         self.fs = np.zeros(K.FS_SIZE, dtype=np.float64)
         self.fs[K.FS_LOW] = np.inf
         self.fs[K.FS_HARDWT] = a.hard_weight
+        self.fs[K.FS_NOISE] = 50.0
         # SampleSAT: live clauses, unit propagation, unit costs, counters
         self.alive = np.ones(nc, dtype=bool)
         self.satfix = np.zeros(nc, dtype=bool)
@@ -234,11 +210,15 @@ class Workspace:
     def init_search(self, a: SatArrays, cost: np.ndarray, hardm: np.ndarray,
                     alive: np.ndarray) -> None:
         """Build the search state of ``self.x`` over the ``alive`` clauses."""
+        from hmlv.infer import _sat_kernels as K
+
         K.init_search(a.lit_ptr, a.lits, a.sign, cost, hardm, alive, self.x, self.cs,
                       self.false_list, self.where_false, self.mb, self.st, self.fs)
 
     def random_state(self, a: SatArrays, rs: np.ndarray) -> None:
         """Random block-respecting assignment of the free atoms."""
+        from hmlv.infer import _sat_kernels as K
+
         K.random_state(rs, self.x, self.fixed, a.block_of, a.block_ptr, a.block_vars,
                        self.block_true)
 
@@ -248,6 +228,8 @@ class Workspace:
              cost: np.ndarray) -> int:
         """Run up to ``budget`` flips of the current try (live clauses and hard flags as
         set by :meth:`init_search`); returns the flips done."""
+        from hmlv.infer import _sat_kernels as K
+
         return int(K.walk(budget, heuristic, rs, max_steps, num_solutions, target, break_hard,
                           tabu_length, sa_ratio, sa_temp, late_sa,
                           a.lit_ptr, a.lits, a.occ_ptr, a.occ, cost, self.x, self.low,

@@ -126,8 +126,9 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     InferenceResult
         ``marginals``; ``converged`` and ``n_iter`` by Alchemy's rule;
         ``extra["max_belief_change"]`` and ``extra["max_message_change"]`` of
-        the last iteration; ``formula_probabilities`` as products of the
-        conjuncts' beliefs.
+        the last iteration computed (without damping, an even iteration only
+        repeats the odd one before it, so the last odd one);
+        ``formula_probabilities`` as products of the conjuncts' beliefs.
     """
     options = options or Options()
     _check(options)
@@ -169,12 +170,15 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
                 first_step)
         final_beliefs = kernels.beliefs
     else:
+        # edges renumbered so that every group's messages are contiguous runs (the
+        # state arrays, all zero here, are indexed by the plan's edges from now on)
         plan = _bp_numpy.make_plan(lit_ptr, edge_neg, weight, block_ptr, edge_var, block_var,
-                                   network.n_vars)
+                                   network.n_vars, contiguous=True)
+        plan_var = edge_var[plan.perm]
 
         def step(n_steps, conv_count, first_step):
             return _bp_numpy.iterate(
-                n_steps, plan, edge_var, block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
+                n_steps, plan, plan_var, block_var, f2n, n2f, bf2n, bn2f, msgprod, new_f2n,
                 new_bf2n, prev_belief, float(options.damping), float(options.conv_thresh),
                 int(options.conv_iterations), bool(options.stop_on_convergence), conv_count,
                 first_step)
@@ -195,14 +199,23 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
             break
     marginals = final_beliefs(msgprod, bool(options.alchemy_beliefs))
     elapsed = time.perf_counter() - start
-    how = "converged" if converged else "did not converge"
+    if converged:
+        message = f"BP converged after {done} iterations (last max belief change {max_diff:.3g})"
+    else:
+        message = (f"BP did not converge after {done} iterations (max belief change "
+                   f"{max_diff:.3g} at the last iteration computed")
+        if options.damping == 0.0 and done > 1:
+            # the flooding schedule repeats every odd iteration's messages in the next one
+            message += (f", {done if done % 2 else done - 1}; an even iteration repeats "
+                        "the odd one before it; try --damping 0.5")
+        message += ")"
     return InferenceResult(
         method="bp",
         marginals=marginals,
         state=None,
         converged=converged,
         n_iter=done,
-        message=f"BP {how} after {done} iterations (last max belief change {max_diff:.3g})",
+        message=message,
         timings={"infer": elapsed},
         formula_probabilities=independent_formula_probabilities(network, marginals),
         extra={"max_belief_change": float(max_diff), "max_message_change": float(max_msg)},

@@ -61,8 +61,8 @@ _NOT_FOR_MAP = {"maxSteps"}
 _INNER_MWS_FIELDS = {"mwsMaxSteps": ("mws_max_steps",)}
 
 #: friendly names accepted by the Python API
-METHOD_ALIASES = {"ms": "mcsat", "mc-sat": "mcsat", "map": "maxwalksat", "mws": "maxwalksat",
-                  "m": "maxwalksat", "p": "gibbs"}
+METHOD_ALIASES = {"ms": "mcsat", "mc-sat": "mcsat", "map": "toulbar2", "mws": "maxwalksat",
+                  "m": "toulbar2", "p": "gibbs"}
 
 
 def canonical_method(name: str) -> str:
@@ -154,8 +154,9 @@ INFER_TABLE: dict[str, Flag] = flag_table(
     Flag("cw", "str", "closed-world predicates (unknown atoms false), comma-separated"),
     Flag("ow", "str", "open-world evidence predicates, comma-separated"),
     Flag("queryEvidence", "tog", "query atoms not in the evidence are false evidence"),
-    Flag("m", "tog", "MAP inference (MaxWalkSAT): print the true query atoms"),
+    Flag("m", "tog", "MAP inference (exact, by toulbar2): print the true query atoms"),
     Flag("a", "tog", "MAP inference: print every query atom with 0/1"),
+    Flag("mws", "tog", "with -m/-a: Alchemy's MaxWalkSAT instead of toulbar2's exact search"),
     Flag("p", "tog", "Gibbs sampling"),
     Flag("ms", "tog", "MC-SAT (the default method)"),
     Flag("bp", "tog", "loopy belief propagation"),
@@ -194,7 +195,8 @@ INFER_TABLE: dict[str, Flag] = flag_table(
     Flag("minSteps", "int", "Gibbs: fewest samples per chain before -testConvergence may stop "
          "it"),
     Flag("maxSteps", "int", "MCMC samples / BP iterations (1000)"),
-    Flag("maxSeconds", "float", "MC-SAT: stop sampling after this many seconds"),
+    Flag("maxSeconds", "float", "MC-SAT: stop sampling after this many seconds; -m/-a: "
+         "toulbar2's time limit (60)"),
     Flag("subInterval", "int", "tempering swap interval", _TEMPERING),
     Flag("numRuns", "int", "tempering runs", _TEMPERING),
     Flag("numSwap", "int", "tempering swapping chains", _TEMPERING),
@@ -346,7 +348,8 @@ def choose_method(flags: Mapping[str, Any]) -> tuple[str, str]:
     if flags.get("bp") or flags.get("efbp"):
         return bp_name, "bp"
     if flags.get("m") or flags.get("a"):
-        return "maxwalksat", map_style
+        # exact MAP by toulbar2 unless -mws asks for Alchemy's MaxWalkSAT
+        return ("maxwalksat" if flags.get("mws") else "toulbar2"), map_style
     if flags.get("ms"):
         return "mcsat", "marginal"
     if flags.get("p") or flags.get("simtp"):
