@@ -206,9 +206,16 @@ def extract_command(image, preset, relaxed, roi, settings, output):
 @click.option("--hand-drawn", is_flag=True, help="Wobbly, broken boundaries.")
 @click.option("--size", default="640x480", show_default=True, help="Image WIDTHxHEIGHT.")
 @click.option("--append", is_flag=True, help="Add to an existing truth.json in OUTDIR.")
+@click.option("--style", default=None,
+              help="A drawing style family (see docs/detection-protocol.md): thin-aa, thick, "
+                   "coloured-ink, filled, hand-drawn, small, front-bases, salt-pepper, "
+                   "gaussian, rgb, jpeg, mixed, mpl-lines, mpl-filled, mpl-hand, mpl-noisy. "
+                   "Only -n, --seed and --size combine with it.")
+@click.pass_context
 @handle_errors
 def synth_command(
-    outdir, n_images, seed, noise, n_objects, classes, rotations, hand_drawn, size, append
+    ctx, outdir, n_images, seed, noise, n_objects, classes, rotations, hand_drawn, size, append,
+    style
 ):
     """Generate synthetic line drawings (thesis §4.3) with OUTDIR/truth.json."""
     import numpy as np
@@ -216,6 +223,11 @@ def synth_command(
 
     from hmlv.vision.datasets import synth
     from hmlv.vision.datasets.parsing import parse_names, parse_numbers, parse_size
+
+    if style is not None:
+        _styled(ctx, "drawing", style, outdir, n_images, seed, size,
+                ("noise", "n_objects", "classes", "rotations", "hand_drawn", "append"))
+        return
 
     spec = synth.SyntheticSpec(
         size=parse_size(size),
@@ -242,14 +254,24 @@ def synth_command(
 @click.option("--seed", type=int, default=1, show_default=True, help="Random seed.")
 @click.option("--size", default="640x480", show_default=True, help="Image WIDTHxHEIGHT.")
 @click.option("--views", default=None, help="Only these views (e.g. front,left).")
+@click.option("--style", default=None,
+              help="A render style family (see docs/detection-protocol.md): plain, granite, "
+                   "soft-shadow, wood, all-colours, single-large, mpl-solids (-n scenes of "
+                   "3 views; mpl-solids: -n images).  Only -n, --seed and --size combine "
+                   "with it.")
+@click.pass_context
 @handle_errors
-def render_command(outdir, dataset, n_scenes, seed, size, views):
+def render_command(ctx, outdir, dataset, n_scenes, seed, size, views, style):
     """Render POV-Ray scenes (iCub: 3 views; Kinect: 11 views) with OUTDIR/truth.json."""
     import numpy as np
     from tqdm import tqdm
 
     from hmlv.vision.datasets import render
     from hmlv.vision.datasets.parsing import parse_names, parse_size
+
+    if style is not None:
+        _styled(ctx, "render", style, outdir, n_scenes, seed, size, ("dataset", "views"))
+        return
 
     spec = render.RenderSpec(dataset=dataset, size=parse_size(size))
     chosen = parse_names(views) if views else None
@@ -262,6 +284,41 @@ def render_command(outdir, dataset, n_scenes, seed, size, views):
         )
     truth_path = os.path.join(outdir, "truth.json")
     click.echo(f"wrote {len(truth.images)} images and {truth_path}")
+
+
+def _styled(ctx, kind, style, outdir, count, seed, size, exclusive):
+    """Generate a style family's images for ``hmlv synth`` / ``hmlv render --style``."""
+    import numpy as np
+    from click.core import ParameterSource
+    from tqdm import tqdm
+
+    from hmlv.errors import ConfigError
+    from hmlv.vision.datasets import styles
+    from hmlv.vision.datasets.parsing import parse_size
+
+    given = [name for name in exclusive
+             if ctx.get_parameter_source(name) is not ParameterSource.DEFAULT]
+    if given:
+        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        raise ConfigError(f"--style fixes what it varies; it does not combine with {flags}")
+    chosen = styles.family(style)
+    if chosen.kind != kind:
+        other = "hmlv render" if chosen.kind == "render" else "hmlv synth"
+        raise ConfigError(f"style '{style}' is a {chosen.kind} family: use {other} --style")
+    if chosen.generator == "povray":
+        from hmlv.vision.datasets.render import find_povray
+
+        find_povray()
+    if count < 0:
+        raise ConfigError("the number of images must be non-negative")
+    total = count * (3 if chosen.generator == "povray" else 1)
+    rng = np.random.default_rng(seed)
+    with tqdm(total=total, desc=style, unit="img", file=sys.stderr, leave=False) as bar:
+        truth = styles.generate_family(style, outdir, count, rng, size=parse_size(size),
+                                       progress=bar.update)
+    truth_path = os.path.join(outdir, "truth.json")
+    click.echo(f"wrote {len(truth.images)} images ({style}, {chosen.split} family) "
+               f"and {truth_path}")
 
 
 # --- hierarchy commands (detect) --------------------------------------------

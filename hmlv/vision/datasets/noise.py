@@ -1,4 +1,4 @@
-"""Image noise for the synthetic set: salt-and-pepper, RGB speckle, Gaussian.
+"""Image noise for the synthetic set: salt-and-pepper, RGB speckle, Gaussian, JPEG.
 
 A noise description is a string of terms joined by ``+`` (applied left to right):
 
@@ -11,19 +11,23 @@ A noise description is a string of terms joined by ``+`` (applied left to right)
   ``rgb-0.008`` is the thesis's 0.8 %.
 * ``gauss-S``: every channel of every pixel gets independent Gaussian noise of
   standard deviation ``S`` grey levels, rounded and clipped to 0..255.
+* ``jpeg-Q``: the image is encoded as JPEG at quality ``Q`` (1..100, OpenCV's
+  encoder, 4:2:0 chroma subsampling) and decoded again: block and ringing
+  artefacts as in a photographed or re-saved drawing.  Uses no randomness.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from hmlv.errors import ConfigError, did_you_mean
 
 __all__ = ["NoiseTerm", "parse_noise", "format_noise", "apply_noise"]
 
-_KINDS = ("none", "sp", "rgb", "gauss")
+_KINDS = ("none", "sp", "rgb", "gauss", "jpeg")
 
 
 @dataclass(frozen=True)
@@ -33,9 +37,10 @@ class NoiseTerm:
     Parameters
     ----------
     kind : str
-        ``sp``, ``rgb`` or ``gauss``.
+        ``sp``, ``rgb``, ``gauss`` or ``jpeg``.
     amount : float
-        Pixel fraction (``sp``, ``rgb``) or standard deviation in grey levels (``gauss``).
+        Pixel fraction (``sp``, ``rgb``), standard deviation in grey levels
+        (``gauss``) or JPEG quality 1..100 (``jpeg``).
     """
 
     kind: str
@@ -73,7 +78,7 @@ def parse_noise(text: str) -> tuple[NoiseTerm, ...]:
         if kind not in _KINDS or kind == "none":
             raise ConfigError(
                 f"unknown noise kind '{kind}' in '{text}'{did_you_mean(kind, _KINDS)}"
-                " (expected none, sp-P, rgb-P or gauss-SIGMA)"
+                " (expected none, sp-P, rgb-P, gauss-SIGMA or jpeg-Q)"
             )
         try:
             amount = float(amount_text)
@@ -83,6 +88,8 @@ def parse_noise(text: str) -> tuple[NoiseTerm, ...]:
             raise ConfigError(f"noise '{raw}' needs a non-negative number after '{kind}-'")
         if kind in ("sp", "rgb") and amount > 1:
             raise ConfigError(f"noise '{raw}': the pixel fraction must be at most 1")
+        if kind == "jpeg" and not (amount.is_integer() and 1 <= amount <= 100):
+            raise ConfigError(f"noise '{raw}': the JPEG quality must be a whole number 1..100")
         terms.append(NoiseTerm(kind, amount))
     return tuple(terms)
 
@@ -121,6 +128,9 @@ def apply_noise(
             noisy = flat.astype(np.float64) + rng.normal(0.0, term.amount, size=flat.shape)
             flat[:] = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
             continue
+        if term.kind == "jpeg":
+            flat[:] = _jpeg(out, int(term.amount)).reshape(flat.shape)
+            continue
         count = int(round(term.amount * height * width))
         if count == 0:
             continue
@@ -131,3 +141,12 @@ def apply_noise(
         else:  # rgb
             flat[chosen] = rng.integers(0, 256, size=(count, flat.shape[1]), dtype=np.uint8)
     return out
+
+
+def _jpeg(image: np.ndarray, quality: int) -> np.ndarray:
+    """Encode an RGB image as JPEG at ``quality`` and decode it again."""
+    bgr = cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2BGR)
+    ok, encoded = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:  # pragma: no cover - OpenCV always encodes a uint8 RGB image
+        raise ValueError("cannot encode the image as JPEG")
+    return cv2.cvtColor(cv2.imdecode(encoded, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)

@@ -362,6 +362,8 @@ def generate_render_set(
     *,
     views: tuple[str, ...] | None = None,
     progress: Callable[[int], None] | None = None,
+    scene_maker: Callable[[np.random.Generator, tuple[int, int]], Scene] | None = None,
+    prefix: str | None = None,
 ) -> TruthSet:
     """Render ``n_scenes`` scenes, every view, into ``outdir`` with ``truth.json``.
 
@@ -382,6 +384,12 @@ def generate_render_set(
         Render only these views of each scene (the scenes are the same as without).
     progress : callable, optional
         Called with 1 after each image.
+    scene_maker : callable, optional
+        ``scene_maker(rng, size)`` makes each scene instead of the data set's own
+        maker (a style family's, :mod:`~hmlv.vision.datasets.render_styles`); its
+        scenes must have the data set's view names.
+    prefix : str, optional
+        Image names start with this instead of the data set's name.
 
     Returns
     -------
@@ -405,12 +413,15 @@ def generate_render_set(
     outdir.mkdir(parents=True, exist_ok=True)
     entries = []
     for index in range(n_scenes):
-        scene = make_scene(spec.dataset, rng, spec.size)
+        if scene_maker is None:
+            scene = make_scene(spec.dataset, rng, spec.size)
+        else:
+            scene = scene_maker(rng, spec.size)
         for view, _ in scene.views:
             if views is not None and view not in views:
                 continue
             image, truth = render_view(scene, view, antialias=spec.antialias)
-            name = f"{spec.dataset}_{index:04d}_{view}.png"
+            name = f"{prefix or spec.dataset}_{index:04d}_{view}.png"
             write_png(outdir / name, image)
             entries.append(TruthImage(name, truth.objects, truth.noise, truth.view))
             if progress is not None:

@@ -240,12 +240,16 @@ class Light:
         POV-Ray ``fade_distance`` (with ``fade_power 2``) for light that falls off.
     shadows : bool
         Whether it casts shadows.
+    area : float or None
+        Side in metres of a square area light (6 x 6 samples, adaptive, circular,
+        oriented towards each point it lights) for soft shadows; None: a point light.
     """
 
     location: Vec3
     colour: Vec3
     fade_distance: float | None = None
     shadows: bool = True
+    area: float | None = None
 
     def pov(self) -> str:
         """POV-Ray text."""
@@ -253,6 +257,10 @@ class Light:
         extra = ""
         if self.fade_distance is not None:
             extra += f" fade_distance {self.fade_distance:.6f} fade_power 2"
+        if self.area is not None:
+            side = f"{self.area:.6f}"
+            extra += (f" area_light <{side}, 0, 0>, <0, 0, {side}>, 6, 6"
+                      " adaptive 1 circular orient")
         if not self.shadows:
             extra += " shadowless"
         return f"light_source {{ <{loc}> color {_rgb(self.colour)}{extra} }}"

@@ -35,6 +35,16 @@ Object layouts (unrotated; ``s`` is the object's size parameter):
   no two separate edges are collinear.  12 segments and 2 arcs; the shared edges are
   listed once per square.
 
+Variants (``make_shape``'s keywords; the defaults are the layouts above):
+
+* ``cone_base="front"``: the cone's base is only its visible front half (0..180), the
+  back half hidden as in a drawing of a solid cone.
+* ``wheels="sectors"``: the train stands on one wheel instead of two, a circle of
+  radius ``R = 0.3 s`` centred at ``(0.5 s, s + R)`` (tangent to the body from below)
+  split by its vertical diameter into two semicircular sectors (the thesis's
+  ``cylinderSectors``); recorded as the two half circles (90..270 and -90..90) and the
+  diameter.
+
 A rotation by ``theta`` degrees turns the whole object counter-clockwise *as seen on
 screen* about the centre of its unrotated bounding box; an ellipse's ``angle``
 becomes ``angle - theta``.
@@ -51,6 +61,8 @@ __all__ = [
     "Arc",
     "ShapeGeometry",
     "SYNTHETIC_LABELS",
+    "CONE_BASES",
+    "WHEELS",
     "make_shape",
     "rotate_shape",
     "translate_shape",
@@ -110,7 +122,20 @@ def _rect(x0: float, y0: float, w: float, h: float) -> list[Segment]:
     ]
 
 
-def make_shape(label: str, size: float, rng: np.random.Generator) -> ShapeGeometry:
+#: the cone-base variants: the full ellipse, or its visible front half only
+CONE_BASES: tuple[str, ...] = ("full", "front")
+#: the train-wheel variants: two separate wheels, or one wheel split into two sectors
+WHEELS: tuple[str, ...] = ("separate", "sectors")
+
+
+def make_shape(
+    label: str,
+    size: float,
+    rng: np.random.Generator,
+    *,
+    cone_base: str = "full",
+    wheels: str = "separate",
+) -> ShapeGeometry:
     """Build an unrotated object of class ``label`` (layouts in the module docstring).
 
     Parameters
@@ -121,6 +146,10 @@ def make_shape(label: str, size: float, rng: np.random.Generator) -> ShapeGeomet
         The size parameter ``s`` in pixels.
     rng : numpy.random.Generator
         Draws the class's free proportions.
+    cone_base : {"full", "front"}
+        A cone's base ellipse whole, or its front half only.
+    wheels : {"separate", "sectors"}
+        A train's two wheels, or one wheel split by a diameter into two sectors.
 
     Returns
     -------
@@ -141,7 +170,8 @@ def make_shape(label: str, size: float, rng: np.random.Generator) -> ShapeGeomet
         h = s * rng.uniform(0.9, 1.3)
         cx, cy = a, h
         segs = (_seg(cx, 0, cx - a, cy), _seg(cx, 0, cx + a, cy))
-        return ShapeGeometry(label, segs, (Arc((cx, cy), (a, b), 0.0, 0.0, 360.0),))
+        span = 360.0 if cone_base == "full" else 180.0
+        return ShapeGeometry(label, segs, (Arc((cx, cy), (a, b), 0.0, 0.0, span),))
     if label == "cylinder":
         a = s / 2
         b = s * rng.uniform(0.18, 0.3)
@@ -158,6 +188,13 @@ def make_shape(label: str, size: float, rng: np.random.Generator) -> ShapeGeomet
         f = 0.65 * s
         c = 0.45 * s
         segs = _rect(0, 0, s, s) + _rect(s, s - f, f, f) + _rect(s + (f - c) / 2, s - f - c, c, c)
+        if wheels == "sectors":
+            big = 0.3 * s
+            centre = (0.5 * s, s + big)
+            halves = (Arc(centre, (big, big), 0.0, 90.0, 270.0),
+                      Arc(centre, (big, big), 0.0, -90.0, 90.0))
+            diameter = _seg(0.5 * s, s, 0.5 * s, s + 2 * big)
+            return ShapeGeometry(label, (*segs, diameter), halves)
         arcs = (
             Arc((0.27 * s, s + r), (r, r), 0.0, 0.0, 360.0),
             Arc((0.73 * s, s + r), (r, r), 0.0, 0.0, 360.0),

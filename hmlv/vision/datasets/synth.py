@@ -9,9 +9,18 @@ edge's centre line displaced sideways by a smooth random offset of at most ``wob
 pixels), broken boundaries (gaps of 6-14 px, ``gap_rate`` per 100 px of edge on
 average) and image noise (:mod:`hmlv.vision.datasets.noise`).
 
-The recorded primitives are the *ideal* edges (before wobble and gaps); the
-recorded box is the tight extent of the object's drawn pixels (with wobble, before
-noise).
+Further variation (all off by default, so the default output is unchanged): cone
+bases drawn as their front half only and train wheels as one circle split into two
+sectors (:mod:`~hmlv.vision.datasets.shapes`), overshooting stroke ends (each
+stroke extended at both ends by up to ``overshoot`` px along its end direction),
+anti-aliased strokes (``cv2.LINE_AA``, the ink blended over the background by its
+coverage), and filled shapes (the region a closed outline encloses painted in a
+fill colour, the outline drawn over it).  :mod:`~hmlv.vision.datasets.styles`
+groups these into named style families.
+
+The recorded primitives are the *ideal* edges (before wobble, overshoot and gaps);
+the recorded box is the tight extent of the object's drawn pixels (with wobble and
+overshoot, before noise; with anti-aliasing, the pixels at least a quarter covered).
 """
 
 from __future__ import annotations
@@ -29,7 +38,9 @@ from hmlv.errors import ConfigError, did_you_mean
 from .files import write_png
 from .noise import apply_noise, format_noise, parse_noise
 from .shapes import (
+    CONE_BASES,
     SYNTHETIC_LABELS,
+    WHEELS,
     Arc,
     Segment,
     ShapeGeometry,
@@ -91,6 +102,16 @@ class SyntheticSpec:
         Minimum distance in pixels between two objects' boxes (and from the border).
     background, ink : tuple of int
         RGB colours of the background and the strokes.
+    cone_base : {"full", "front", "mixed"}
+        Cone bases as full ellipses, front halves only, or either with equal odds.
+    wheels : {"separate", "sectors", "mixed"}
+        Train wheels as two circles, one circle split into two sectors, or either.
+    overshoot : float
+        Largest overshoot in pixels of a stroke's ends (0: strokes end where edges meet).
+    antialias : bool
+        Draw anti-aliased strokes.
+    fill : tuple of int, optional
+        RGB colour painted inside each object's closed outline (None: outlines only).
     """
 
     size: tuple[int, int] = (640, 480)
@@ -106,6 +127,11 @@ class SyntheticSpec:
     min_gap: int = 10
     background: tuple[int, int, int] = (245, 245, 245)
     ink: tuple[int, int, int] = (20, 20, 20)
+    cone_base: str = "full"
+    wheels: str = "separate"
+    overshoot: float = 0.0
+    antialias: bool = False
+    fill: tuple[int, int, int] | None = None
 
     def __post_init__(self) -> None:
         width, height = self.size
@@ -122,8 +148,13 @@ class SyntheticSpec:
         if not self.rotations:
             raise ConfigError("no rotations given")
         parse_noise(self.noise)
-        if self.wobble < 0 or self.gap_rate < 0:
-            raise ConfigError("wobble and gap rate must be non-negative")
+        if self.wobble < 0 or self.gap_rate < 0 or self.overshoot < 0:
+            raise ConfigError("wobble, gap rate and overshoot must be non-negative")
+        for name, value, allowed in (("cone base", self.cone_base, CONE_BASES),
+                                     ("wheels", self.wheels, WHEELS)):
+            if value not in (*allowed, "mixed"):
+                hint = did_you_mean(value, (*allowed, "mixed"))
+                raise ConfigError(f"unknown {name} '{value}'{hint}")
         low, high = self.thickness
         if not 1 <= low <= high <= 10:
             raise ConfigError(f"bad thickness range {self.thickness}")
@@ -278,11 +309,20 @@ def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generat
         thickness = int(rng.integers(spec.thickness[0], spec.thickness[1] + 1))
         shape = _place(label, float(theta), thickness, spec, placed, rng)
         mask = np.zeros((height, width), dtype=np.uint8)
+        line_type = cv2.LINE_AA if spec.antialias else cv2.LINE_8
         for polyline in _strokes(shape, spec, rng):
             pts = np.rint(polyline * 16).astype(np.int32).reshape(-1, 1, 2)
-            cv2.polylines(mask, [pts], False, 255, thickness, cv2.LINE_8, 4)
-        ys, xs = np.nonzero(mask)
-        canvas[mask > 0] = np.asarray(spec.ink, dtype=np.uint8)
+            cv2.polylines(mask, [pts], False, 255, thickness, line_type, 4)
+        if spec.fill is not None:
+            canvas[_enclosed(mask)] = np.asarray(spec.fill, dtype=np.uint8)
+        if spec.antialias:
+            ys, xs = np.nonzero(mask >= 64)
+            alpha = mask[..., None].astype(np.float64) / 255.0
+            ink = np.asarray(spec.ink, dtype=np.float64)
+            canvas[:] = np.rint(canvas * (1.0 - alpha) + ink * alpha).astype(np.uint8)
+        else:
+            ys, xs = np.nonzero(mask)
+            canvas[mask > 0] = np.asarray(spec.ink, dtype=np.uint8)
         bbox = (
             int(xs.min()),
             int(ys.min()),
@@ -307,12 +347,17 @@ def _place(
     width, height = spec.size
     unit = min(width, height)
     small, large = spec.train_size_range if label == "train" else spec.size_range
-    pad = thickness / 2 + spec.wobble + 1
+    pad = thickness / 2 + spec.wobble + spec.overshoot + 1
     margin = spec.min_gap
     for attempt in range(600):
         shrink = 0.9 ** (attempt // 100)
         size = unit * rng.uniform(small, large) * shrink
-        shape = rotate_shape(make_shape(label, size, rng), theta)
+        variant = {}
+        if label == "cone":
+            variant["cone_base"] = _variant(spec.cone_base, CONE_BASES, rng)
+        elif label == "train":
+            variant["wheels"] = _variant(spec.wheels, WHEELS, rng)
+        shape = rotate_shape(make_shape(label, size, rng, **variant), theta)
         xmin, ymin, xmax, ymax = shape_extent(shape)
         w, h = xmax - xmin + 2 * pad, ymax - ymin + 2 * pad
         if w + 2 * margin > width or h + 2 * margin > height:
@@ -325,6 +370,22 @@ def _place(
         placed.append(box)
         return translate_shape(shape, left + pad - xmin, top + pad - ymin)
     raise _NoRoom(len(placed) + 1)
+
+
+def _variant(choice: str, allowed: tuple[str, ...], rng: np.random.Generator) -> str:
+    """``choice`` itself, or for ``mixed`` one of ``allowed`` with equal odds."""
+    if choice != "mixed":
+        return choice
+    return allowed[int(rng.integers(0, len(allowed)))]
+
+
+def _enclosed(mask: np.ndarray) -> np.ndarray:
+    """Pixels that a stroke mask encloses (not reachable from the border, not ink)."""
+    barrier = np.pad((mask > 0).astype(np.uint8), 1)
+    flood = barrier.copy()
+    seeds = np.zeros((flood.shape[0] + 2, flood.shape[1] + 2), dtype=np.uint8)
+    cv2.floodFill(flood, seeds, (0, 0), 2, flags=4)
+    return (flood == 0)[1:-1, 1:-1]
 
 
 def _near(a: tuple[float, ...], b: tuple[float, ...], gap: float) -> bool:
@@ -342,6 +403,10 @@ def _strokes(shape: ShapeGeometry, spec: SyntheticSpec, rng: np.random.Generator
         arclength = np.concatenate([[0.0], np.cumsum(steps)])
         if spec.wobble > 0:
             points = _wobble(points, arclength, spec.wobble, rng)
+        if spec.overshoot > 0:
+            points = _overshoot(points, spec.overshoot, rng)
+            steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+            arclength = np.concatenate([[0.0], np.cumsum(steps)])
         if spec.gap_rate > 0:
             yield from _break(points, arclength, spec.gap_rate, rng)
         else:
@@ -361,6 +426,18 @@ def _wobble(
     offset = np.sin(2 * np.pi * arclength[:, None] / wavelengths + phases).sum(axis=1)
     offset *= amplitude / terms
     return points + normal * offset[:, None]
+
+
+def _overshoot(points: np.ndarray, largest: float, rng: np.random.Generator) -> np.ndarray:
+    """Extend a polyline at both ends by up to ``largest`` px along its end directions."""
+    ends = []
+    for tip, inner in ((points[0], points[min(2, len(points) - 1)]),
+                       (points[-1], points[max(-3, -len(points))])):
+        direction = tip - inner
+        norm = float(np.linalg.norm(direction))
+        length = rng.uniform(0.0, largest)
+        ends.append(tip + direction / norm * length if norm > 1e-9 else tip)
+    return np.vstack([ends[0], points, ends[1]])
 
 
 def _break(
@@ -402,6 +479,7 @@ def generate_synthetic_set(
     prefix: str = "synth_",
     append: bool = False,
     progress: Callable[[int], None] | None = None,
+    vary: Callable[[SyntheticSpec, np.random.Generator], SyntheticSpec] | None = None,
 ) -> TruthSet:
     """Generate ``n_images`` synthetic images into ``outdir`` with ``truth.json``.
 
@@ -426,6 +504,10 @@ def generate_synthetic_set(
         Keep an existing ``truth.json`` and its images, numbering new images after them.
     progress : callable, optional
         Called with 1 after each image (for a progress bar).
+    vary : callable, optional
+        ``vary(spec, rng)`` returns the spec of each image in turn (colours, noise,
+        stroke options drawn per image; see :mod:`~hmlv.vision.datasets.styles`); it
+        must keep ``n_objects``.  Default: every image uses ``spec``.
 
     Returns
     -------
@@ -452,7 +534,8 @@ def generate_synthetic_set(
         name = f"{prefix}{index:04d}.png"
         taken.add(name)
         chunk = slice(i * spec.n_objects, (i + 1) * spec.n_objects)
-        drawn = draw_synthetic(spec, rng, labels[chunk], rotations[chunk])
+        image_spec = spec if vary is None else vary(spec, rng)
+        drawn = draw_synthetic(image_spec, rng, labels[chunk], rotations[chunk])
         write_png(outdir / name, drawn.image)
         entries.append(drawn.truth_entry(name))
         if progress is not None:
