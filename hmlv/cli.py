@@ -400,6 +400,13 @@ def evaluate_command(truth_path, detections_path, threshold, as_json):
     from hmlv.experiments.report import evaluation_table
 
     result = evaluate_files(truth_path, detections_path, threshold)
+    if result.images_ignored:
+        ignored = result.images_ignored
+        shown = ", ".join(ignored[:5])
+        more = f" and {len(ignored) - 5} more" if len(ignored) > 5 else ""
+        click.echo(f"warning: {detections_path}: ignored detections of "
+                   f"{len(result.images_ignored)} image(s) not in {truth_path} "
+                   f"(or ambiguous there): {shown}{more}", err=True)
     if as_json:
         click.echo(json_module.dumps(result.to_json(), indent=1))
     else:

@@ -20,7 +20,11 @@ every view).  An object counts as detected when any of its views matched it.
 Detection entries are tied to truth entries by the exact image name, or else by
 the file name alone (``examples/icub/icub_0000_front.png`` -> ``icub_0000_front.png``)
 when that is unambiguous.  A truth image without a detection entry counts as an
-image where nothing was detected (and is reported in ``images_missing``).
+image where nothing was detected (and is reported in ``images_missing``).  A
+detection entry for an image the truth file does not list (or whose file name
+matches several truth images) is ignored, as common scorers do, and reported in
+``images_ignored`` (``hmlv evaluate`` warns about them), so detections of several
+folders can be scored against one folder's truth.
 """
 
 from __future__ import annotations
@@ -180,6 +184,9 @@ class Evaluation:
         Scenes (groups of views) among them.
     images_missing : list of str
         Truth images that had no entry in the detection file.
+    images_ignored : list of str
+        Detection entries (their image names, file order) for images the truth does
+        not list, or lists ambiguously; they were not scored.
     threshold : float
         The IoU threshold used.
     """
@@ -193,6 +200,7 @@ class Evaluation:
     n_images: int = 0
     n_scenes: int = 0
     images_missing: list[str] = field(default_factory=list)
+    images_ignored: list[str] = field(default_factory=list)
     threshold: float = 0.5
 
     def to_json(self) -> dict:
@@ -202,6 +210,7 @@ class Evaluation:
             "images": self.n_images,
             "scenes": self.n_scenes,
             "images_missing": list(self.images_missing),
+            "images_ignored": list(self.images_ignored),
             "overall": self.overall.to_json(),
             "by_class": {k: v.to_json() for k, v in self.by_class.items()},
             "by_noise": {k: v.to_json() for k, v in self.by_noise.items()},
@@ -220,28 +229,27 @@ def scene_of(image: str, view: str) -> str:
     return str(PurePath(image).parent / stem)
 
 
-def _pair(truth, detections: DetectionSet) -> dict[str, tuple]:
-    """Truth image name -> its detections; raise on a detection image not in the truth."""
+def _pair(truth, detections: DetectionSet) -> tuple[dict[str, tuple], list[str]]:
+    """Truth image name -> its detections, and the detection images the truth lacks."""
     names = {entry.image for entry in truth.images}
     by_base: dict[str, list[str]] = {}
     for name in names:
         by_base.setdefault(PurePath(name).name, []).append(name)
     paired: dict[str, tuple] = {}
+    ignored: list[str] = []
     for entry in detections.images:
         name = entry.image
         if name not in names:
             candidates = by_base.get(PurePath(name).name, [])
             if len(candidates) != 1:
-                why = "is ambiguous in" if candidates else "is not in"
-                where = "" if entry.span is not None else f"{detections.source}: "
-                raise InputError(f"{where}detections for image '{name}', "
-                                 f"which {why} the truth file", entry.span)
+                ignored.append(name)
+                continue
             name = candidates[0]
         if name in paired:
             where = "" if entry.span is not None else f"{detections.source}: "
             raise InputError(f"{where}two detection entries for image '{name}'", entry.span)
         paired[name] = entry.detections
-    return paired
+    return paired, ignored
 
 
 def evaluate(truth, detections: DetectionSet, threshold: float = 0.5) -> Evaluation:
@@ -265,12 +273,12 @@ def evaluate(truth, detections: DetectionSet, threshold: float = 0.5) -> Evaluat
     ConfigError
         A threshold outside ``(0, 1]``.
     InputError
-        Detections of an image the truth does not list.
+        Two detection entries for one truth image.
     """
     if not 0.0 < threshold <= 1.0:
         raise ConfigError(f"the IoU threshold must be in (0, 1], not {threshold}")
-    paired = _pair(truth, detections)
-    result = Evaluation(threshold=threshold)
+    paired, ignored = _pair(truth, detections)
+    result = Evaluation(threshold=threshold, images_ignored=ignored)
     scenes: dict[str, dict[tuple[str, int], bool]] = {}
     for entry in truth.images:
         if entry.image not in paired:

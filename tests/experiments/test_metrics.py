@@ -97,12 +97,43 @@ def test_detection_paths_pair_by_file_name():
     assert result.overall.tp == 1 and not result.images_missing
 
 
-def test_unknown_image_and_bad_threshold_are_errors():
+def test_detections_of_images_absent_from_the_truth_are_ignored_and_listed():
+    truth = TruthSet((TruthImage("a.png", (T("square", (0, 0, 10, 10)),)),
+                      TruthImage("x/b.png", ()), TruthImage("y/b.png", ())))
+    detected = dets(("other/c.png", [("square", (0, 0, 10, 10), 1.0)]),
+                    ("a.png", [("square", (0, 0, 10, 10), 0.9)]),
+                    ("b.png", [("cone", (0, 0, 5, 5), 0.9)]))   # ambiguous: x/ or y/
+    result = evaluate(truth, detected)
+    assert result.images_ignored == ["other/c.png", "b.png"]
+    assert (result.overall.tp, result.overall.fp, result.overall.fn) == (1, 0, 0)
+    assert result.to_json()["images_ignored"] == ["other/c.png", "b.png"]
+
+
+def test_bad_threshold_and_duplicate_entries_are_errors():
     truth = TruthSet((TruthImage("a.png", ()),))
-    with pytest.raises(InputError, match="'c.png'.*not in the truth"):
-        evaluate(truth, dets(("c.png", [])))
     with pytest.raises(ConfigError):
         evaluate(truth, dets(), threshold=0.0)
+    with pytest.raises(InputError, match="two detection entries for image 'a.png'"):
+        evaluate(truth, dets(("a.png", []), ("d/a.png", [])))
+
+
+def test_evaluate_command_warns_about_ignored_images(tmp_path):
+    truth = tmp_path / "truth.json"
+    truth.write_text(json.dumps({"images": [{"image": "a.png", "objects": [
+        {"label": "square", "bbox": [0, 0, 10, 10]}]}]}))
+    found = tmp_path / "det.json"
+    found.write_text(json.dumps({"images": [
+        {"image": "examples/icub/icub_0000_front.png", "detections": [
+            {"label": "cube", "bbox": [1, 1, 5, 5], "probability": 0.9}]},
+        {"image": "examples/synthetic/a.png", "detections": [
+            {"label": "square", "bbox": [0, 0, 10, 10], "probability": 0.9}]}]}))
+    result = CliRunner().invoke(
+        main, ["evaluate", "--truth", str(truth), "--detections", str(found), "--json"])
+    assert result.exit_code == 0, result.output
+    assert "warning:" in result.stderr and "icub_0000_front.png" in result.stderr
+    assert "1 image(s)" in result.stderr
+    scored = json.loads(result.stdout)
+    assert scored["overall"]["tp"] == 1 and scored["overall"]["fp"] == 0
 
 
 def test_per_view_and_per_object_accuracy():
@@ -173,12 +204,12 @@ def test_cli_table_json_and_errors(tmp_path):
     assert data["overall"] == {"tp": 1, "fp": 1, "fn": 1, "precision": 0.5, "recall": 0.5}
     table = runner.invoke(main, ["evaluate", "--truth", t, "--detections", d])
     assert "class square" in table.output and "0.500" in table.output
-    found["images"][0]["image"] = "zz.png"
+    found["images"].append({"image": "sub/a.png", "detections": []})
     t, d = _write(tmp_path, truth, found)
     bad = runner.invoke(main, ["evaluate", "--truth", t, "--detections", d])
     assert bad.exit_code == 2
-    assert "'zz.png'" in bad.output and "Traceback" not in bad.output
-    assert "det.json:1:" in bad.output
+    assert "two detection entries for image 'a.png'" in bad.output
+    assert "Traceback" not in bad.output and "det.json:1:" in bad.output
 
 
 def test_evaluate_files_reads_both(tmp_path):
