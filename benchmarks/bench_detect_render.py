@@ -1,7 +1,16 @@
-"""Detection on fresh POV-Ray renders: iCub cubes and spheres, the Kinect cube.
+"""Detection on rendered style families (cubes and spheres), and the iCub / Kinect sets.
 
-Renders new data sets (never the bundled examples) with ``hmlv render`` and runs
-``hmlv detect`` with active vision:
+**Style families** (the default; ``docs/detection-protocol.md``): each chosen render
+family is generated fresh (``hmlv render --style NAME``, POV-Ray scenes of three
+views; ``mpl-solids`` by the matplotlib generator) into its own folder with one
+seed, ``hmlv detect --model icub`` runs on every image and hmlv's evaluator scores
+it.  Prints P / R per family and per class (cube, sphere), and seconds per
+640x480 image (median, max; wall, and CPU in brackets).  ``--split``,
+``--families``, ``--holdout``, ``--seed``, ``--model`` as in ``bench_detect.py``;
+``--n`` counts scenes (3 images each).
+
+**The iCub and Kinect sets** (``--set icub|kinect|all``): ``hmlv render`` sets scored
+as the thesis does:
 
 * ``--set icub`` (``--scenes`` scenes x front / left / right, model ``icub``): precision
   and recall per view for cube and sphere (thesis Table 4.5), and per-object accuracy,
@@ -12,14 +21,12 @@ Renders new data sets (never the bundled examples) with ``hmlv render`` and runs
   cube moves a view's figure by 0.05;
 * ``--set kinect`` (``--kinect-scenes`` scenes x 11 views, model ``real``): cube P / R.
 
-A detection is a true positive when it has the label of a not yet matched truth object
-and box IoU >= 0.5 (most probable detections matched first).  Prints median seconds per
-image.  Needs povray.
-
 Usage::
 
-    python benchmarks/bench_detect_render.py [--scenes 108] [--kinect-scenes 3]
-        [--seed 9001] [--keep DIR] [--images DIR] [--set icub|kinect|all]
+    python benchmarks/bench_detect_render.py [--split dev|report|all] [--families LIST]
+        [--holdout LIST] [--n 7] [--seed S] [--model icub|cli|DIR] [--keep DIR]
+    python benchmarks/bench_detect_render.py --set icub|kinect|all [--scenes 108]
+        [--kinect-scenes 3] [--seed 9001] [--keep DIR] [--images DIR]
 
 ``--keep DIR`` renders into ``DIR/icub`` and ``DIR/kinect`` (each only when its
 ``truth.json`` is absent, so a second run reuses the set); ``--images DIR`` reuses an
@@ -42,87 +49,71 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from hmlv.experiments.detections import detections_from_json  # noqa: E402
+from hmlv.experiments.metrics import Counts, evaluate  # noqa: E402
 from hmlv.hierarchy.api import detect  # noqa: E402
 from hmlv.hierarchy.layermodel import load_model  # noqa: E402
-from hmlv.hierarchy.parts import iou  # noqa: E402
+from hmlv.vision.datasets.truth import TruthSet, read_truth  # noqa: E402
 
 HMLV = [sys.executable, "-m", "hmlv.cli"]
 
 
-def match(objects: list[dict], detections) -> tuple[list[bool], list[bool]]:
-    """Greedy matching: (detection is a true positive, truth object is found)."""
-    used = [False] * len(objects)
-    hit = []
-    for d in sorted(detections, key=lambda d: -d.probability):
-        best, best_iou = None, 0.5
-        for k, o in enumerate(objects):
-            if not used[k] and o["label"] == d.label:
-                v = iou(d.bbox, o["bbox"])
-                if v >= best_iou:
-                    best, best_iou = k, v
-        if best is not None:
-            used[best] = True
-        hit.append((d.label, best is not None))
-    return hit, used
-
-
-def _pr(tp: int, nd: int, nt: int) -> str:
-    p = f"{tp / nd:.2f}" if nd else "  - "
-    r = f"{tp / nt:.2f}" if nt else "  - "
-    return f"P {p}  R {r}  ({tp}/{nd} det, {nt} true)"
+def _pr(counts: Counts) -> str:
+    p = f"{counts.precision:.2f}" if counts.n_detections else "  - "
+    r = f"{counts.recall:.2f}" if counts.n_truth else "  - "
+    return f"P {p}  R {r}  ({counts.tp}/{counts.n_detections} det, {counts.n_truth} true)"
 
 
 def run(folder: Path, model_name: str):
-    """Detections and seconds per image of every view listed in ``truth.json``."""
+    """Truth, detections (a DetectionSet) and seconds per image of every listed view."""
     model = load_model(model_name)
-    entries = json.loads((folder / "truth.json").read_text())["images"]
-    detect(str(folder / entries[0]["image"]), model)          # warm caches once
-    out = []
-    for e in entries:
+    truth = read_truth(folder / "truth.json")
+    detect(str(folder / truth.images[0].image), model)          # warm caches once
+    found, times = [], []
+    for entry in truth.images:
         t0 = time.perf_counter()
-        result = detect(str(folder / e["image"]), model)
-        out.append((e, result.detections, time.perf_counter() - t0))
-    return out
+        result = detect(str(folder / entry.image), model)
+        times.append(time.perf_counter() - t0)
+        found.append({"image": entry.image, "detections": result.to_json()["detections"]})
+    return truth, detections_from_json({"images": found}, str(folder)), times
 
 
-def per_view_table(runs, labels) -> list[str]:
+def per_view_table(truth, found, labels) -> list[str]:
+    """Per view and class P / R, by hmlv's evaluator on each view's images."""
     lines = []
-    views = sorted({e["view"] for e, _, _ in runs})
-    for view in views:
+    for view in sorted({e.view for e in truth.images}):
+        picked = TruthSet(tuple(e for e in truth.images if e.view == view))
+        names = {e.image for e in picked.images}
+        subset = type(found)(tuple(d for d in found.images if d.image in names), found.source)
+        by_class = evaluate(picked, subset).by_class
         for label in labels:
-            tp = nd = nt = 0
-            for e, dets, _ in runs:
-                if e["view"] != view:
-                    continue
-                hit, used = match(e["objects"], dets)
-                tp += sum(1 for lab, ok in hit if lab == label and ok)
-                nd += sum(1 for lab, _ in hit if lab == label)
-                nt += sum(1 for o in e["objects"] if o["label"] == label)
-            lines.append(f"  {view:<8} {label:<7} {_pr(tp, nd, nt)}")
+            lines.append(f"  {view:<8} {label:<7} {_pr(by_class.get(label, Counts()))}")
     return lines
 
 
-def per_object_accuracy(runs, labels) -> list[str]:
+def per_object_accuracy(truth, found, labels) -> list[str]:
     """Thesis Table 4.6: a scene's object counts when any of its views finds it."""
-    scenes: dict[str, list] = {}
-    for e, dets, _ in runs:
-        scenes.setdefault(e["image"].rsplit("_", 1)[0], []).append((e, dets))
+    by_object = evaluate(truth, found).by_object
     lines = []
     for label in labels:
-        found = total = 0
-        for views in scenes.values():
-            n = len(views[0][0]["objects"])
-            for k in range(n):
-                if views[0][0]["objects"][k]["label"] != label:
-                    continue
-                total += 1
-                found += any(match(e["objects"], d)[1][k] for e, d in views)
-        acc = f"{found / total:.2f}" if total else "  - "
-        lines.append(f"  per object {label:<7} {acc}  ({found}/{total})")
+        group = by_object.get(label)
+        if group is None or not group.total:
+            lines.append(f"  per object {label:<7}   -   (0/0)")
+        else:
+            lines.append(f"  per object {label:<7} {group.accuracy:.2f}  "
+                         f"({group.detected}/{group.total})")
     return lines
 
 
 def main() -> int:
+    """Run the style-family protocol, or the iCub / Kinect sets with ``--set``."""
+    if not any(arg == "--set" or arg.startswith("--set=") for arg in sys.argv[1:]):
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from detect_protocol import main as protocol
+
+        from hmlv.vision.datasets.styles import RENDER
+
+        return protocol(RENDER, ("cube", "sphere"), 7, "icub", __doc__)
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=108,
                         help="iCub scenes (3 views each; 108 ~ the thesis's 108 objects per class)")
@@ -131,7 +122,7 @@ def main() -> int:
     parser.add_argument("--keep", help="render into (or reuse) this directory and keep it")
     parser.add_argument("--images", help="reuse this already rendered directory (no render)")
     parser.add_argument("--set", dest="which", choices=("icub", "kinect", "all"),
-                        default="all", help="which data set to run")
+                        required=True, help="which data set to run")
     args = parser.parse_args()
     sets = ("icub", "kinect") if args.which == "all" else (args.which,)
     if args.images:
@@ -162,38 +153,32 @@ def main() -> int:
     return 0
 
 
-def _describe(folder: Path, entries) -> str:
+def _describe(folder: Path, truth) -> str:
     """Scene count and origin of a rendered set (its seed when truth.json records one)."""
-    truth = json.loads((folder / "truth.json").read_text())
-    scenes = len({e["image"].rsplit("_", 1)[0] for e, _, _ in entries})
-    origin = f"seed {truth['seed']}" if "seed" in truth else str(folder)
+    raw = json.loads((folder / "truth.json").read_text())
+    scenes = len({e.image.rsplit("_", 1)[0] for e in truth.images})
+    origin = f"seed {raw['seed']}" if "seed" in raw else str(folder)
     return f"{scenes} scenes, {origin}"
 
 
 def report_icub(folder: Path) -> None:
     """Per-view and per-object table of an iCub set."""
-    icub = run(folder, "icub")
-    print(f"icub: {_describe(folder, icub)}, x 3 views, model icub, with AV")
-    print("\n".join(per_view_table(icub, ("cube", "sphere"))))
-    print("\n".join(per_object_accuracy(icub, ("cube", "sphere"))))
-    times = [t for _, _, t in icub]
+    truth, found, times = run(folder, "icub")
+    print(f"icub: {_describe(folder, truth)}, x 3 views, model icub, with AV")
+    print("\n".join(per_view_table(truth, found, ("cube", "sphere"))))
+    print("\n".join(per_object_accuracy(truth, found, ("cube", "sphere"))))
     print(f"  seconds per image: median {statistics.median(times):.3f}, "
           f"mean {statistics.mean(times):.3f}, max {max(times):.3f}")
 
 
 def report_kinect(folder: Path) -> None:
     """Cube precision and recall over every view of a Kinect set."""
-    kinect = run(folder, "real")
-    tp = nd = nt = 0
-    for e, dets, _ in kinect:
-        hit, used = match(e["objects"], dets)
-        tp += sum(ok for _, ok in hit)
-        nd += len(hit)
-        nt += len(e["objects"])
-    times = [t for _, _, t in kinect]
-    print(f"kinect: {_describe(folder, kinect)}, x 11 views, model real")
-    print(f"  all views cube    {_pr(tp, nd, nt)}")
-    print(f"  seconds per image: median {statistics.median(times):.3f}")
+    truth, found, times = run(folder, "real")
+    overall = evaluate(truth, found).overall
+    print(f"kinect: {_describe(folder, truth)}, x 11 views, model real")
+    print(f"  all views cube    {_pr(overall)}")
+    print(f"  seconds per image: median {statistics.median(times):.3f}, "
+          f"max {max(times):.3f}")
 
 
 if __name__ == "__main__":

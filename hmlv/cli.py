@@ -226,7 +226,8 @@ def synth_command(
 
     if style is not None:
         _styled(ctx, "drawing", style, outdir, n_images, seed, size,
-                ("noise", "n_objects", "classes", "rotations", "hand_drawn", "append"))
+                {"noise": "--noise", "n_objects": "--objects", "classes": "--classes",
+                 "rotations": "--rotations", "hand_drawn": "--hand-drawn", "append": "--append"})
         return
 
     spec = synth.SyntheticSpec(
@@ -270,7 +271,8 @@ def render_command(ctx, outdir, dataset, n_scenes, seed, size, views, style):
     from hmlv.vision.datasets.parsing import parse_names, parse_size
 
     if style is not None:
-        _styled(ctx, "render", style, outdir, n_scenes, seed, size, ("dataset", "views"))
+        _styled(ctx, "render", style, outdir, n_scenes, seed, size,
+                {"dataset": "--set", "views": "--views"})
         return
 
     spec = render.RenderSpec(dataset=dataset, size=parse_size(size))
@@ -296,10 +298,10 @@ def _styled(ctx, kind, style, outdir, count, seed, size, exclusive):
     from hmlv.vision.datasets import styles
     from hmlv.vision.datasets.parsing import parse_size
 
-    given = [name for name in exclusive
+    given = [flag for name, flag in exclusive.items()
              if ctx.get_parameter_source(name) is not ParameterSource.DEFAULT]
     if given:
-        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        flags = ", ".join(given)
         raise ConfigError(f"--style fixes what it varies; it does not combine with {flags}")
     chosen = styles.family(style)
     if chosen.kind != kind:

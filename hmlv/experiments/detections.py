@@ -9,7 +9,8 @@ The file looks like::
     ]}
 
 ``parts`` is optional (and ignored by evaluation); ``probability`` defaults to 1.
-Unknown keys are errors, as in the truth schema.
+An image entry may say which ``model`` detected it (a string, ignored by
+evaluation).  Unknown keys are errors, as in the truth schema.
 """
 
 from __future__ import annotations
@@ -172,11 +173,13 @@ def detections_from_json(data: object, name: str = "<detections>",
         if not isinstance(raw, dict):
             fail(f"images[{i}] must be an object", i)
         for key in raw:
-            if key not in ("image", "detections"):
-                hint = did_you_mean(key, ["image", "detections"])
+            if key not in ("image", "detections", "model"):
+                hint = did_you_mean(key, ["image", "detections", "model"])
                 fail(f"images[{i}]: unknown key '{key}'{hint}", i, f'"{key}"')
         if not isinstance(raw.get("image"), str) or not raw["image"]:
             fail(f'images[{i}] needs a non-empty string "image"', i)
+        if not isinstance(raw.get("model", ""), str):
+            fail(f'images[{i}]: "model" must be a string', i, '"model"')
         if raw["image"] in seen:
             fail(f"images[{i}]: image '{raw['image']}' is listed twice", i,
                  json.dumps(raw["image"]))

@@ -67,8 +67,14 @@ __all__ = ["MplSpec", "MPL_LABELS", "draw_mpl_image", "generate_mpl_set"]
 MPL_LABELS: tuple[str, ...] = ("square", "triangle", "cone", "cylinder", "train", "cube", "sphere")
 _SOLIDS = ("cube", "sphere")
 _MASK_LEVEL = 40
-#: the disc each sphere image is clipped to, by the image's id (set when it is added)
-_DISCS: dict[int, mpatches.Circle] = {}
+
+
+class _DiscImage(AxesImage):
+    """A sphere's shading: an image clipped to ``disc`` (placed with the image)."""
+
+    def __init__(self, axes, disc: mpatches.Circle, **kwargs) -> None:
+        super().__init__(axes, **kwargs)
+        self.disc = disc
 
 
 @dataclass(frozen=True)
@@ -170,10 +176,9 @@ class _Canvas:
                 self.axes.add_line(artist)
             elif isinstance(artist, AxesImage):
                 self.axes.add_image(artist)
-                disc = _DISCS.get(id(artist))
-                if disc is not None:  # a sphere's shading, clipped to its disc
-                    disc.set_transform(transform + self.axes.transData)
-                    artist.set_clip_path(disc)
+                if isinstance(artist, _DiscImage):
+                    artist.disc.set_transform(transform + self.axes.transData)
+                    artist.set_clip_path(artist.disc)
             else:
                 self.axes.add_patch(artist)
             placed.append(artist)
@@ -363,10 +368,9 @@ def _solid(label: str, s: float, colour, axes, rng):
     lambert = np.clip(x * light[0] + y * light[1] + z * light[2], 0, 1)
     shade = 0.18 + 0.82 * lambert + 0.35 * lambert ** 30
     image = np.clip(base[None, None, :] * shade[..., None], 0, 1)
-    shown = AxesImage(axes, interpolation="bilinear", origin="upper",
-                      extent=(-radius, radius, radius, -radius))
+    shown = _DiscImage(axes, mpatches.Circle((0, 0), radius), interpolation="bilinear",
+                       origin="upper", extent=(-radius, radius, radius, -radius))
     shown.set_data(image)
-    _DISCS[id(shown)] = mpatches.Circle((0, 0), radius)
     return [shown]
 
 
@@ -504,7 +508,8 @@ def _table(canvas: _Canvas, rng) -> None:
     """A matte table top with smooth blotches behind the solids."""
     width, height = canvas.size
     coarse = rng.uniform(-1, 1, (6, 8))
-    tone = np.asarray(_solid_colour(rng)) * rng.uniform(0.5, 0.8)
+    grey = rng.uniform(0.35, 0.75)
+    tone = np.clip(grey * (1 + rng.uniform(-0.15, 0.15, 3)), 0, 1)
     image = np.clip(tone[None, None, :] * (1 + 0.12 * coarse[..., None]), 0, 1)
     table = AxesImage(canvas.axes, interpolation="bicubic", origin="upper",
                       extent=(0, width, height, 0))

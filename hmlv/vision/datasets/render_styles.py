@@ -6,7 +6,8 @@ holds; :func:`make_styled_scene` draws one scene of it:
 * **table**: ``plain`` (one matte colour, a random light or mid tone), ``granite``
   (POV-Ray's granite pattern between two random browns or greys, grain 0.8-2 cm) or
   ``wood`` (POV-Ray's wood rings with turbulence, three random wood tones, rings
-  2-6 cm apart, turned by a random angle); ``any`` picks one per scene.
+  2-6 cm apart, their axis nearly level and turned by a random angle, so the top
+  shows long grain stripes); ``any`` picks one per scene.
 * **light**: ``point`` (one key light casting hard shadows, a shadowless fill) or
   ``area`` (the key light a 0.3-0.6 m square area light: soft shadows);
   ``any`` picks one per scene.
@@ -15,11 +16,11 @@ holds; :func:`make_styled_scene` draws one scene of it:
   brown, every colour a cube may have).
 * **camera**: the front view looks at the table point ``(0, 0, 0.05)`` from
   0.8-1.1 m away and 25-45 degrees above the table top, turned by up to 20 degrees
-  about the vertical, 40-50 degree horizontal field of view; ``left`` and ``right``
+  about the vertical, 35-45 degree horizontal field of view; ``left`` and ``right``
   move it 12 cm sideways (its fixation 4 cm), as a robot head stepping across.
-* **objects**: 1-3 cubes (side 5-10 cm, any yaw) and spheres (radius 2.5-5 cm),
+* **objects**: 1-3 cubes (side 6-12 cm, any yaw) and spheres (radius 3-6 cm),
   cube or sphere with equal odds, never touching; ``single`` puts one large object
-  (cube side 8-12 cm or sphere radius 4-6 cm) alone on the table.
+  (cube side 10-14 cm or sphere radius 5-7 cm) alone on the table.
 
 Truth is the projected silhouette box of each object
 (:func:`hmlv.vision.datasets.render.project_bbox`), exact for every variation.
@@ -117,8 +118,9 @@ def _table(kind: str, rng: np.random.Generator) -> str:
     tones = [np.clip(base * f, 0, 1) for f in (1.0, 0.8, 1.1)]
     rings = rng.uniform(0.02, 0.06)
     turn = rng.uniform(0, 180)
+    tilt = rng.uniform(1.0, 6.0)   # ring axis nearly level: long grain stripes on the top
     return (box + f"pigment {{ wood turbulence {rng.uniform(0.03, 0.12):.3f} scale {rings:.4f} "
-            f"rotate <90, {turn:.1f}, 0> color_map {{ [0 {_rgb(tones[0])}] "
+            f"rotate <{tilt:.2f}, {turn:.1f}, 0> color_map {{ [0 {_rgb(tones[0])}] "
             f"[0.6 {_rgb(tones[1])}] [1 {_rgb(tones[2])}] }} }} {finish} }}")
 
 
@@ -132,12 +134,12 @@ def _objects(style: RenderStyle, rng: np.random.Generator) -> list:
         colour = palette[int(colours[k])]
         cube = rng.random() < 0.5
         if style.single:
-            extent = rng.uniform(0.08, 0.12) if cube else rng.uniform(0.04, 0.06)
+            extent = rng.uniform(0.1, 0.14) if cube else rng.uniform(0.05, 0.07)
         else:
-            extent = rng.uniform(0.05, 0.1) if cube else rng.uniform(0.025, 0.05)
+            extent = rng.uniform(0.06, 0.12) if cube else rng.uniform(0.03, 0.06)
         reach = extent * 0.71 if cube else extent
         for _ in range(500):
-            x, z = rng.uniform(-0.16, 0.16), rng.uniform(-0.05, 0.16)
+            x, z = rng.uniform(-0.2, 0.2), rng.uniform(-0.06, 0.18)
             if all(np.hypot(x - tx, z - tz) >= reach + tr + 0.02 for tx, tz, tr in taken):
                 break
         else:
@@ -156,7 +158,7 @@ def _views(rng: np.random.Generator, size: tuple[int, int]):
     distance = rng.uniform(0.8, 1.1)
     elevation = np.deg2rad(rng.uniform(25.0, 45.0))
     azimuth = np.deg2rad(rng.uniform(-20.0, 20.0))
-    fov = float(rng.uniform(40.0, 50.0))
+    fov = float(rng.uniform(35.0, 45.0))
     target = np.array([0.0, 0.0, 0.05])
     back = np.array([np.sin(azimuth), 0.0, -np.cos(azimuth)])
     location = target + distance * (np.cos(elevation) * back + np.array([0, np.sin(elevation), 0]))

@@ -13,8 +13,9 @@ anti-aliasing) are drawn from the one generator passed in, so a family and a see
 fix every image.
 
 Drawing families hold all five drawing classes; unless a family says otherwise
-stroke widths are 1-4 px, cone bases full or front-half with equal odds, and
-train wheels separate or two-sector with equal odds.
+stroke widths are 1-4 px (true widths, ``SyntheticSpec.width``), cone bases full
+or front-half with equal odds, and train wheels separate or two-sector with equal
+odds.
 """
 
 from __future__ import annotations
@@ -138,7 +139,7 @@ def _mpl_noisy(spec, rng):
     return replace(_mpl_colours(spec, rng), noise=noise[int(rng.integers(0, len(noise)))])
 
 
-_BASE = SyntheticSpec(classes=_ALL, thickness=(1, 4), cone_base="mixed", wheels="mixed")
+_BASE = SyntheticSpec(classes=_ALL, width=(1.0, 4.0), cone_base="mixed", wheels="mixed")
 _MPL = MplSpec()
 
 
@@ -153,14 +154,14 @@ def _render(name, split, description, style):
 #: every family, in a fixed order (dev first)
 FAMILIES: dict[str, StyleFamily] = {f.name: f for f in (
     _drawing("thin-aa", "dev", "1-2 px anti-aliased strokes",
-             replace(_BASE, thickness=(1, 2), antialias=True)),
-    _drawing("thick", "dev", "3-4 px strokes, no anti-aliasing", replace(_BASE, thickness=(3, 4))),
+             replace(_BASE, width=(1.0, 2.0), antialias=True)),
+    _drawing("thick", "dev", "3-4 px strokes, no anti-aliasing", replace(_BASE, width=(3.0, 4.0))),
     _drawing("coloured-ink", "dev", "dark ink of any hue on light paper of any tint",
              _BASE, _colours),
     _drawing("filled", "dev", "outlines over a fill colour, coloured ink and paper",
              _BASE, _filled),
     _drawing("hand-drawn", "dev", "wobble 1-2.5 px, gaps, overshooting ends",
-             replace(_BASE, thickness=(2, 3), gap_rate=0.5, overshoot=5.0), _hand),
+             replace(_BASE, width=(1.5, 3.5), gap_rate=0.5, overshoot=5.0), _hand),
     _drawing("small", "dev", "objects from 60 px, trains from about 100 px",
              replace(_BASE, size_range=(0.125, 0.19), train_size_range=(0.125, 0.2),
                      n_objects=3)),

@@ -90,7 +90,12 @@ class SyntheticSpec:
     gap_rate : float
         Mean number of gaps per 100 px of edge (0: unbroken).
     thickness : tuple of int
-        Inclusive range of stroke thickness in pixels (one value per object).
+        Inclusive range of OpenCV's stroke ``thickness`` (one value per object; OpenCV
+        draws thickness 2 about 3 px wide and 3 or 4 about 5 px wide).
+    width : tuple of float, optional
+        Range of the true stroke width in pixels (one value per object), drawn by 4x
+        supersampling (coverage averaged back to the image; without anti-aliasing a
+        pixel is ink when at least half covered).  Overrides ``thickness``.
     size_range : tuple of float
         Range of the size parameter ``s`` as a fraction of ``min(width, height)``
         (the default keeps every edge of a square, triangle, cone or cylinder at
@@ -122,6 +127,7 @@ class SyntheticSpec:
     wobble: float = 0.0
     gap_rate: float = 0.0
     thickness: tuple[int, int] = (2, 3)
+    width: tuple[float, float] | None = None
     size_range: tuple[float, float] = (0.16, 0.3)
     train_size_range: tuple[float, float] = (0.25, 0.4)
     min_gap: int = 10
@@ -158,6 +164,8 @@ class SyntheticSpec:
         low, high = self.thickness
         if not 1 <= low <= high <= 10:
             raise ConfigError(f"bad thickness range {self.thickness}")
+        if self.width is not None and not 0.5 <= self.width[0] <= self.width[1] <= 10:
+            raise ConfigError(f"bad stroke width range {self.width}")
         for sizes in (self.size_range, self.train_size_range):
             small, large = sizes
             if not 0 < small <= large <= 1:
@@ -177,7 +185,9 @@ class SyntheticObject:
     rotation : float
         Degrees, counter-clockwise on screen.
     thickness : int
-        Stroke thickness in pixels.
+        OpenCV's stroke thickness (with ``SyntheticSpec.width``: the width rounded).
+    width : float or None
+        The true stroke width in pixels when ``SyntheticSpec.width`` set it.
     segments : tuple of Segment
         Its straight edges ``((x1, y1), (x2, y2))``.
     arcs : tuple of Arc
@@ -190,6 +200,7 @@ class SyntheticObject:
     thickness: int
     segments: tuple[Segment, ...]
     arcs: tuple[Arc, ...]
+    width: float | None = None
 
     def truth(self) -> TruthObject:
         """Return the ground-truth record."""
@@ -306,13 +317,22 @@ def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generat
     placed: list[tuple[float, float, float, float]] = []
     objects = []
     for label, theta in zip(labels, rotations, strict=True):
-        thickness = int(rng.integers(spec.thickness[0], spec.thickness[1] + 1))
+        stroke = None
+        if spec.width is None:
+            thickness = int(rng.integers(spec.thickness[0], spec.thickness[1] + 1))
+        else:
+            stroke = float(rng.uniform(*spec.width))
+            thickness = max(1, int(round(stroke)))
         shape = _place(label, float(theta), thickness, spec, placed, rng)
-        mask = np.zeros((height, width), dtype=np.uint8)
-        line_type = cv2.LINE_AA if spec.antialias else cv2.LINE_8
-        for polyline in _strokes(shape, spec, rng):
-            pts = np.rint(polyline * 16).astype(np.int32).reshape(-1, 1, 2)
-            cv2.polylines(mask, [pts], False, 255, thickness, line_type, 4)
+        polylines = list(_strokes(shape, spec, rng))
+        if stroke is None:
+            mask = np.zeros((height, width), dtype=np.uint8)
+            line_type = cv2.LINE_AA if spec.antialias else cv2.LINE_8
+            for polyline in polylines:
+                pts = np.rint(polyline * 16).astype(np.int32).reshape(-1, 1, 2)
+                cv2.polylines(mask, [pts], False, 255, thickness, line_type, 4)
+        else:
+            mask = _supersampled(polylines, stroke, (height, width), spec.antialias)
         if spec.fill is not None:
             canvas[_enclosed(mask)] = np.asarray(spec.fill, dtype=np.uint8)
         if spec.antialias:
@@ -330,7 +350,8 @@ def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generat
             int(ys.max() - ys.min() + 1),
         )
         objects.append(
-            SyntheticObject(label, bbox, float(theta), thickness, shape.segments, shape.arcs)
+            SyntheticObject(label, bbox, float(theta), thickness, shape.segments, shape.arcs,
+                            stroke)
         )
     return canvas, tuple(objects)
 
@@ -370,6 +391,33 @@ def _place(
         placed.append(box)
         return translate_shape(shape, left + pad - xmin, top + pad - ymin)
     raise _NoRoom(len(placed) + 1)
+
+
+_SUPER = 4
+
+
+def _supersampled(polylines, stroke: float, shape: tuple[int, int], antialias: bool):
+    """Stroke coverage 0..255 of ``polylines`` at width ``stroke`` px (4x supersampled)."""
+    height, width = shape
+    points = np.vstack(polylines)
+    pad = stroke + 2
+    x0 = max(0, int(np.floor(points[:, 0].min() - pad)))
+    y0 = max(0, int(np.floor(points[:, 1].min() - pad)))
+    x1 = min(width, int(np.ceil(points[:, 0].max() + pad)) + 1)
+    y1 = min(height, int(np.ceil(points[:, 1].max() + pad)) + 1)
+    big = np.zeros(((y1 - y0) * _SUPER, (x1 - x0) * _SUPER), dtype=np.uint8)
+    thick = max(1, int(round(stroke * _SUPER)))
+    for polyline in polylines:
+        # pixel centres sit at (i + 0.5) / SUPER in the big raster's pixel units
+        local = (polyline - (x0, y0)) * _SUPER + (_SUPER - 1) / 2
+        pts = np.rint(local * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(big, [pts], False, 255, thick, cv2.LINE_8, 4)
+    small = cv2.resize(big, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+    if not antialias:
+        small = np.where(small >= 128, 255, 0).astype(np.uint8)
+    mask = np.zeros((height, width), dtype=np.uint8)
+    mask[y0:y1, x0:x1] = small
+    return mask
 
 
 def _variant(choice: str, allowed: tuple[str, ...], rng: np.random.Generator) -> str:
