@@ -1,33 +1,23 @@
-"""Atomic file output for the dataset generators (temp file in the same folder, then rename)."""
+"""PNG output for the dataset generators, through hmlv's one atomic writer (:mod:`hmlv._io`)."""
 
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from hmlv._io import write_bytes
 from hmlv.errors import VisionError
 
 __all__ = ["write_png", "atomic_write_bytes"]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temp file in the same folder and a rename."""
-    path = Path(path)
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; outputs are ordinary files
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    """Write ``data`` to ``path`` atomically (:func:`hmlv._io.write_bytes`); return the path."""
+    write_bytes(path, data, what="image file")
+    return Path(path)
 
 
 def write_png(path: str | os.PathLike, rgb: np.ndarray, compression: int = 6) -> Path:

@@ -24,11 +24,11 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from hmlv._io import write_text
 from hmlv.errors import ConfigError, InputError, SourceSpan, did_you_mean
 
 from .noise import parse_noise
@@ -162,7 +162,7 @@ def _number(value: float) -> str:
 
 
 def write_truth(path: str | os.PathLike, truth: TruthSet | Iterable[TruthImage]) -> Path:
-    """Write ``truth`` to ``path`` (temp file in the same folder, then rename).
+    """Write ``truth`` to ``path`` atomically (:func:`hmlv._io.write_text`).
 
     Parameters
     ----------
@@ -178,19 +178,8 @@ def write_truth(path: str | os.PathLike, truth: TruthSet | Iterable[TruthImage])
     """
     if not isinstance(truth, TruthSet):
         truth = TruthSet(tuple(truth))
-    path = Path(path)
-    text = truth_to_json(truth)
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; outputs are ordinary files
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    write_text(path, truth_to_json(truth), what="truth file")
+    return Path(path)
 
 
 def read_truth(path: str | os.PathLike) -> TruthSet:
