@@ -11,9 +11,9 @@ holds; :func:`make_styled_scene` draws one scene of it:
 * **light**: ``point`` (one key light casting hard shadows, a shadowless fill) or
   ``area`` (the key light a 0.3-0.6 m square area light: soft shadows);
   ``any`` picks one per scene.
-* **palette**: ``basic`` (the six saturated colours of ``hmlv render``'s iCub set)
-  or ``all`` (those plus white, yellow, cyan, green, pink, light grey and dark
-  brown, every colour a cube may have).
+* **palette**: ``basic`` (six saturated colours of ``hmlv render``'s iCub set: red,
+  green, blue, yellow, orange, purple) or ``all`` (those plus white, light yellow,
+  cyan, light green, pink, light grey and dark brown, every colour a cube may have).
 * **camera**: the front view looks at the table point ``(0, 0, 0.05)`` from
   0.8-1.1 m away and 25-45 degrees above the table top, turned by up to 20 degrees
   about the vertical, 35-45 degree horizontal field of view; ``left`` and ``right``
@@ -35,6 +35,8 @@ import numpy as np
 from hmlv.errors import ConfigError
 
 from .camera import PinholeCamera
+from .render import _COLOURS as ICUB_COLOURS
+from .render import Scene
 from .scene import Cube, Light, Sphere
 
 __all__ = ["RenderStyle", "TABLES", "LIGHTS", "PALETTES", "make_styled_scene"]
@@ -44,16 +46,7 @@ TABLES: tuple[str, ...] = ("plain", "granite", "wood")
 #: key-light kinds
 LIGHTS: tuple[str, ...] = ("point", "area")
 #: object colour palettes
-PALETTES: dict[str, tuple[tuple[float, float, float], ...]] = {
-    "basic": (
-        (0.85, 0.1, 0.1),
-        (0.1, 0.65, 0.15),
-        (0.1, 0.25, 0.85),
-        (0.9, 0.8, 0.1),
-        (0.8, 0.35, 0.05),
-        (0.6, 0.1, 0.7),
-    ),
-}
+PALETTES: dict[str, tuple[tuple[float, float, float], ...]] = {"basic": ICUB_COLOURS[:6]}
 PALETTES["all"] = PALETTES["basic"] + (
     (0.92, 0.92, 0.9),
     (0.95, 0.9, 0.2),
@@ -188,8 +181,6 @@ def make_styled_scene(style: RenderStyle, rng: np.random.Generator,
     -------
     hmlv.vision.datasets.render.Scene
     """
-    from .render import Scene
-
     table = _pick(style.table, TABLES, rng)
     light = _pick(style.light, LIGHTS, rng)
     objects = _objects(style, rng)
