@@ -25,6 +25,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from hmlv._io import write_text  # noqa: E402
 from hmlv.experiments.detections import detections_from_json  # noqa: E402
 from hmlv.experiments.metrics import Counts, evaluate  # noqa: E402
 from hmlv.vision.datasets import styles  # noqa: E402
@@ -92,9 +93,16 @@ class FamilyRun:
 
 
 def generate(name: str, folder: Path, n: int, seed: int) -> None:
-    """Generate ``n`` images or scenes of ``name`` into ``folder`` (reused when present)."""
+    """Generate ``n`` images or scenes of ``name`` into ``folder`` (reused when present).
+
+    A render family by another generator than POV-Ray makes ``3 n`` single images, as
+    many as ``n`` scenes of three views.
+    """
     if (folder / "truth.json").is_file():
         return
+    chosen = styles.FAMILIES[name]
+    if chosen.kind == styles.RENDER and chosen.generator != "povray":
+        n *= 3
     rng = np.random.default_rng([seed, _family_index(name)])
     styles.generate_family(name, folder, n, rng)
 
@@ -104,13 +112,15 @@ def _family_index(name: str) -> int:
 
 
 def run_family(name: str, folder: Path, model: str, active_vision: bool) -> FamilyRun:
-    """Detect on every image of ``folder`` and evaluate against its ``truth.json``."""
+    """Detect on every image of ``folder`` (writing ``folder/detections.json``) and
+    evaluate against its ``truth.json``."""
     truth = read_truth(folder / "truth.json")
     family = styles.FAMILIES[name]
     if model == "cli":
         found, wall, cpu, models = _detect_cli(folder, truth, active_vision)
     else:
         found, wall, cpu, models = _detect_inprocess(folder, truth, model, active_vision)
+    write_text(folder / "detections.json", json.dumps({"images": found}, indent=1) + "\n")
     evaluation = evaluate(truth, detections_from_json({"images": found}, str(folder)))
     return FamilyRun(name, family.split, len(truth.images), evaluation, wall, cpu, models)
 
@@ -230,7 +240,7 @@ def main(kind: str, labels: tuple[str, ...], per_family: int, model: str, doc: s
                                        f"{av} active vision, IoU >= 0.5")
         if args.json_path:
             figures.update(seed=seed, model=args.model, active_vision=not args.no_active_vision)
-            Path(args.json_path).write_text(json.dumps(figures, indent=1) + "\n")
+            write_text(args.json_path, json.dumps(figures, indent=1) + "\n")
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
