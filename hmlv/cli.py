@@ -196,7 +196,8 @@ def extract_command(image, preset, relaxed, roi, settings, output):
 @click.option("-n", "n_images", type=int, default=100, show_default=True, help="Images.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Random seed.")
 @click.option(
-    "--noise", default="none", show_default=True, help="none, sp-P, rgb-P, gauss-S, joined by '+'."
+    "--noise", default="none", show_default=True,
+    help="none, sp-P, rgb-P, gauss-S, jpeg-Q, joined by '+'."
 )
 @click.option("--objects", "n_objects", type=int, default=2, show_default=True, help="Per image.")
 @click.option(

@@ -201,3 +201,10 @@ def test_synth_style_command(tmp_path):
         bad = CliRunner().invoke(main, args)
         assert bad.exit_code == 2 and message in bad.output
         assert not (tmp_path / "bad" / "truth.json").exists()
+
+
+def test_help_texts_name_every_family():
+    for command, kind in (("synth", "drawing"), ("render", "render")):
+        text = " ".join(CliRunner().invoke(main, [command, "--help"]).output.split())
+        for fam in families(kind):
+            assert fam.name in text.replace("- ", "-"), (command, fam.name)
