@@ -77,3 +77,16 @@ def test_synth_command_bad_flags_exit_2(tmp_path, flags, message):
     assert result.exit_code == 2
     assert message in result.output
     assert not (tmp_path / "o" / "truth.json").exists()
+
+
+def test_jpeg_noise_is_parsed_checked_and_needs_no_randomness():
+    assert parse_noise("gauss-3+jpeg-40") == (NoiseTerm("gauss", 3.0), NoiseTerm("jpeg", 40.0))
+    for bad in ("jpeg-0", "jpeg-101", "jpeg-50.5"):
+        with pytest.raises(ConfigError, match="JPEG quality"):
+            parse_noise(bad)
+    image = np.full((48, 64, 3), 240, np.uint8)
+    image[10:30, 20:22] = (30, 60, 200)
+    a = apply_noise(image, "jpeg-20", np.random.default_rng(0))
+    b = apply_noise(image, "jpeg-20", np.random.default_rng(99))
+    assert np.array_equal(a, b) and not np.array_equal(a, image)
+    assert np.abs(a.astype(int) - image).max() > 10          # ringing around the stroke
