@@ -9,9 +9,18 @@ edge's centre line displaced sideways by a smooth random offset of at most ``wob
 pixels), broken boundaries (gaps of 6-14 px, ``gap_rate`` per 100 px of edge on
 average) and image noise (:mod:`hmlv.vision.datasets.noise`).
 
-The recorded primitives are the *ideal* edges (before wobble and gaps); the
-recorded box is the tight extent of the object's drawn pixels (with wobble, before
-noise).
+Further variation (all off by default, so the default output is unchanged): cone
+bases drawn as their front half only and train wheels as one circle split into two
+sectors (:mod:`~hmlv.vision.datasets.shapes`), overshooting stroke ends (each
+stroke extended at both ends by up to ``overshoot`` px along its end direction),
+anti-aliased strokes (``cv2.LINE_AA``, the ink blended over the background by its
+coverage), and filled shapes (the region a closed outline encloses painted in a
+fill colour, the outline drawn over it).  :mod:`~hmlv.vision.datasets.styles`
+groups these into named style families.
+
+The recorded primitives are the *ideal* edges (before wobble, overshoot and gaps);
+the recorded box is the tight extent of the object's drawn pixels (with wobble and
+overshoot, before noise; with anti-aliasing, the pixels at least a quarter covered).
 """
 
 from __future__ import annotations
@@ -29,7 +38,9 @@ from hmlv.errors import ConfigError, did_you_mean
 from .files import write_png
 from .noise import apply_noise, format_noise, parse_noise
 from .shapes import (
+    CONE_BASES,
     SYNTHETIC_LABELS,
+    WHEELS,
     Arc,
     Segment,
     ShapeGeometry,
@@ -79,7 +90,12 @@ class SyntheticSpec:
     gap_rate : float
         Mean number of gaps per 100 px of edge (0: unbroken).
     thickness : tuple of int
-        Inclusive range of stroke thickness in pixels (one value per object).
+        Inclusive range of OpenCV's stroke ``thickness`` (one value per object; OpenCV
+        draws thickness 2 about 3 px wide and 3 or 4 about 5 px wide).
+    width : tuple of float, optional
+        Range of the true stroke width in pixels (one value per object), drawn by 4x
+        supersampling (coverage averaged back to the image; without anti-aliasing a
+        pixel is ink when at least half covered).  Overrides ``thickness``.
     size_range : tuple of float
         Range of the size parameter ``s`` as a fraction of ``min(width, height)``
         (the default keeps every edge of a square, triangle, cone or cylinder at
@@ -91,6 +107,16 @@ class SyntheticSpec:
         Minimum distance in pixels between two objects' boxes (and from the border).
     background, ink : tuple of int
         RGB colours of the background and the strokes.
+    cone_base : {"full", "front", "mixed"}
+        Cone bases as full ellipses, front halves only, or either with equal odds.
+    wheels : {"separate", "sectors", "mixed"}
+        Train wheels as two circles, one circle split into two sectors, or either.
+    overshoot : float
+        Largest overshoot in pixels of a stroke's ends (0: strokes end where edges meet).
+    antialias : bool
+        Draw anti-aliased strokes.
+    fill : tuple of int, optional
+        RGB colour painted inside each object's closed outline (None: outlines only).
     """
 
     size: tuple[int, int] = (640, 480)
@@ -101,11 +127,17 @@ class SyntheticSpec:
     wobble: float = 0.0
     gap_rate: float = 0.0
     thickness: tuple[int, int] = (2, 3)
+    width: tuple[float, float] | None = None
     size_range: tuple[float, float] = (0.16, 0.3)
     train_size_range: tuple[float, float] = (0.25, 0.4)
     min_gap: int = 10
     background: tuple[int, int, int] = (245, 245, 245)
     ink: tuple[int, int, int] = (20, 20, 20)
+    cone_base: str = "full"
+    wheels: str = "separate"
+    overshoot: float = 0.0
+    antialias: bool = False
+    fill: tuple[int, int, int] | None = None
 
     def __post_init__(self) -> None:
         width, height = self.size
@@ -122,11 +154,18 @@ class SyntheticSpec:
         if not self.rotations:
             raise ConfigError("no rotations given")
         parse_noise(self.noise)
-        if self.wobble < 0 or self.gap_rate < 0:
-            raise ConfigError("wobble and gap rate must be non-negative")
+        if self.wobble < 0 or self.gap_rate < 0 or self.overshoot < 0:
+            raise ConfigError("wobble, gap rate and overshoot must be non-negative")
+        for name, value, allowed in (("cone base", self.cone_base, CONE_BASES),
+                                     ("wheels", self.wheels, WHEELS)):
+            if value not in (*allowed, "mixed"):
+                hint = did_you_mean(value, (*allowed, "mixed"))
+                raise ConfigError(f"unknown {name} '{value}'{hint}")
         low, high = self.thickness
         if not 1 <= low <= high <= 10:
             raise ConfigError(f"bad thickness range {self.thickness}")
+        if self.width is not None and not 0.5 <= self.width[0] <= self.width[1] <= 10:
+            raise ConfigError(f"bad stroke width range {self.width}")
         for sizes in (self.size_range, self.train_size_range):
             small, large = sizes
             if not 0 < small <= large <= 1:
@@ -146,7 +185,9 @@ class SyntheticObject:
     rotation : float
         Degrees, counter-clockwise on screen.
     thickness : int
-        Stroke thickness in pixels.
+        OpenCV's stroke thickness (with ``SyntheticSpec.width``: the width rounded).
+    width : float or None
+        The true stroke width in pixels when ``SyntheticSpec.width`` set it.
     segments : tuple of Segment
         Its straight edges ``((x1, y1), (x2, y2))``.
     arcs : tuple of Arc
@@ -159,6 +200,7 @@ class SyntheticObject:
     thickness: int
     segments: tuple[Segment, ...]
     arcs: tuple[Arc, ...]
+    width: float | None = None
 
     def truth(self) -> TruthObject:
         """Return the ground-truth record."""
@@ -275,14 +317,32 @@ def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generat
     placed: list[tuple[float, float, float, float]] = []
     objects = []
     for label, theta in zip(labels, rotations, strict=True):
-        thickness = int(rng.integers(spec.thickness[0], spec.thickness[1] + 1))
+        stroke = None
+        if spec.width is None:
+            thickness = int(rng.integers(spec.thickness[0], spec.thickness[1] + 1))
+        else:
+            stroke = float(rng.uniform(*spec.width))
+            thickness = max(1, int(round(stroke)))
         shape = _place(label, float(theta), thickness, spec, placed, rng)
-        mask = np.zeros((height, width), dtype=np.uint8)
-        for polyline in _strokes(shape, spec, rng):
-            pts = np.rint(polyline * 16).astype(np.int32).reshape(-1, 1, 2)
-            cv2.polylines(mask, [pts], False, 255, thickness, cv2.LINE_8, 4)
-        ys, xs = np.nonzero(mask)
-        canvas[mask > 0] = np.asarray(spec.ink, dtype=np.uint8)
+        polylines = list(_strokes(shape, spec, rng))
+        if stroke is None:
+            mask = np.zeros((height, width), dtype=np.uint8)
+            line_type = cv2.LINE_AA if spec.antialias else cv2.LINE_8
+            for polyline in polylines:
+                pts = np.rint(polyline * 16).astype(np.int32).reshape(-1, 1, 2)
+                cv2.polylines(mask, [pts], False, 255, thickness, line_type, 4)
+        else:
+            mask = _supersampled(polylines, stroke, (height, width), spec.antialias)
+        if spec.fill is not None:
+            canvas[_enclosed(mask)] = np.asarray(spec.fill, dtype=np.uint8)
+        if spec.antialias:
+            ys, xs = np.nonzero(mask >= 64)
+            alpha = mask[..., None].astype(np.float64) / 255.0
+            ink = np.asarray(spec.ink, dtype=np.float64)
+            canvas[:] = np.rint(canvas * (1.0 - alpha) + ink * alpha).astype(np.uint8)
+        else:
+            ys, xs = np.nonzero(mask)
+            canvas[mask > 0] = np.asarray(spec.ink, dtype=np.uint8)
         bbox = (
             int(xs.min()),
             int(ys.min()),
@@ -290,7 +350,8 @@ def _draw_objects(labels, rotations, spec: SyntheticSpec, rng: np.random.Generat
             int(ys.max() - ys.min() + 1),
         )
         objects.append(
-            SyntheticObject(label, bbox, float(theta), thickness, shape.segments, shape.arcs)
+            SyntheticObject(label, bbox, float(theta), thickness, shape.segments, shape.arcs,
+                            stroke)
         )
     return canvas, tuple(objects)
 
@@ -307,12 +368,17 @@ def _place(
     width, height = spec.size
     unit = min(width, height)
     small, large = spec.train_size_range if label == "train" else spec.size_range
-    pad = thickness / 2 + spec.wobble + 1
+    pad = thickness / 2 + spec.wobble + spec.overshoot + 1
     margin = spec.min_gap
     for attempt in range(600):
         shrink = 0.9 ** (attempt // 100)
         size = unit * rng.uniform(small, large) * shrink
-        shape = rotate_shape(make_shape(label, size, rng), theta)
+        variant = {}
+        if label == "cone":
+            variant["cone_base"] = _variant(spec.cone_base, CONE_BASES, rng)
+        elif label == "train":
+            variant["wheels"] = _variant(spec.wheels, WHEELS, rng)
+        shape = rotate_shape(make_shape(label, size, rng, **variant), theta)
         xmin, ymin, xmax, ymax = shape_extent(shape)
         w, h = xmax - xmin + 2 * pad, ymax - ymin + 2 * pad
         if w + 2 * margin > width or h + 2 * margin > height:
@@ -325,6 +391,49 @@ def _place(
         placed.append(box)
         return translate_shape(shape, left + pad - xmin, top + pad - ymin)
     raise _NoRoom(len(placed) + 1)
+
+
+_SUPER = 4
+
+
+def _supersampled(polylines, stroke: float, shape: tuple[int, int], antialias: bool):
+    """Stroke coverage 0..255 of ``polylines`` at width ``stroke`` px (4x supersampled)."""
+    height, width = shape
+    points = np.vstack(polylines)
+    pad = stroke + 2
+    x0 = max(0, int(np.floor(points[:, 0].min() - pad)))
+    y0 = max(0, int(np.floor(points[:, 1].min() - pad)))
+    x1 = min(width, int(np.ceil(points[:, 0].max() + pad)) + 1)
+    y1 = min(height, int(np.ceil(points[:, 1].max() + pad)) + 1)
+    big = np.zeros(((y1 - y0) * _SUPER, (x1 - x0) * _SUPER), dtype=np.uint8)
+    thick = max(1, int(round(stroke * _SUPER)))
+    for polyline in polylines:
+        # pixel centres sit at (i + 0.5) / SUPER in the big raster's pixel units
+        local = (polyline - (x0, y0)) * _SUPER + (_SUPER - 1) / 2
+        pts = np.rint(local * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(big, [pts], False, 255, thick, cv2.LINE_8, 4)
+    small = cv2.resize(big, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+    if not antialias:
+        small = np.where(small >= 128, 255, 0).astype(np.uint8)
+    mask = np.zeros((height, width), dtype=np.uint8)
+    mask[y0:y1, x0:x1] = small
+    return mask
+
+
+def _variant(choice: str, allowed: tuple[str, ...], rng: np.random.Generator) -> str:
+    """``choice`` itself, or for ``mixed`` one of ``allowed`` with equal odds."""
+    if choice != "mixed":
+        return choice
+    return allowed[int(rng.integers(0, len(allowed)))]
+
+
+def _enclosed(mask: np.ndarray) -> np.ndarray:
+    """Pixels that a stroke mask encloses (not reachable from the border, not ink)."""
+    barrier = np.pad((mask > 0).astype(np.uint8), 1)
+    flood = barrier.copy()
+    seeds = np.zeros((flood.shape[0] + 2, flood.shape[1] + 2), dtype=np.uint8)
+    cv2.floodFill(flood, seeds, (0, 0), 2, flags=4)
+    return (flood == 0)[1:-1, 1:-1]
 
 
 def _near(a: tuple[float, ...], b: tuple[float, ...], gap: float) -> bool:
@@ -342,6 +451,10 @@ def _strokes(shape: ShapeGeometry, spec: SyntheticSpec, rng: np.random.Generator
         arclength = np.concatenate([[0.0], np.cumsum(steps)])
         if spec.wobble > 0:
             points = _wobble(points, arclength, spec.wobble, rng)
+        if spec.overshoot > 0:
+            points = _overshoot(points, spec.overshoot, rng)
+            steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+            arclength = np.concatenate([[0.0], np.cumsum(steps)])
         if spec.gap_rate > 0:
             yield from _break(points, arclength, spec.gap_rate, rng)
         else:
@@ -361,6 +474,18 @@ def _wobble(
     offset = np.sin(2 * np.pi * arclength[:, None] / wavelengths + phases).sum(axis=1)
     offset *= amplitude / terms
     return points + normal * offset[:, None]
+
+
+def _overshoot(points: np.ndarray, largest: float, rng: np.random.Generator) -> np.ndarray:
+    """Extend a polyline at both ends by up to ``largest`` px along its end directions."""
+    ends = []
+    for tip, inner in ((points[0], points[min(2, len(points) - 1)]),
+                       (points[-1], points[max(-3, -len(points))])):
+        direction = tip - inner
+        norm = float(np.linalg.norm(direction))
+        length = rng.uniform(0.0, largest)
+        ends.append(tip + direction / norm * length if norm > 1e-9 else tip)
+    return np.vstack([ends[0], points, ends[1]])
 
 
 def _break(
@@ -402,6 +527,7 @@ def generate_synthetic_set(
     prefix: str = "synth_",
     append: bool = False,
     progress: Callable[[int], None] | None = None,
+    vary: Callable[[SyntheticSpec, np.random.Generator], SyntheticSpec] | None = None,
 ) -> TruthSet:
     """Generate ``n_images`` synthetic images into ``outdir`` with ``truth.json``.
 
@@ -426,6 +552,10 @@ def generate_synthetic_set(
         Keep an existing ``truth.json`` and its images, numbering new images after them.
     progress : callable, optional
         Called with 1 after each image (for a progress bar).
+    vary : callable, optional
+        ``vary(spec, rng)`` returns the spec of each image in turn (colours, noise,
+        stroke options drawn per image; see :mod:`~hmlv.vision.datasets.styles`); it
+        must keep ``n_objects``.  Default: every image uses ``spec``.
 
     Returns
     -------
@@ -452,7 +582,8 @@ def generate_synthetic_set(
         name = f"{prefix}{index:04d}.png"
         taken.add(name)
         chunk = slice(i * spec.n_objects, (i + 1) * spec.n_objects)
-        drawn = draw_synthetic(spec, rng, labels[chunk], rotations[chunk])
+        image_spec = spec if vary is None else vary(spec, rng)
+        drawn = draw_synthetic(image_spec, rng, labels[chunk], rotations[chunk])
         write_png(outdir / name, drawn.image)
         entries.append(drawn.truth_entry(name))
         if progress is not None:
