@@ -1,26 +1,35 @@
-"""The layer-0 pipeline: image -> lines, sectors, corners, textures (thesis §3.3.1).
+"""The layer-0 front end: image -> lines, sectors, corners, textures (thesis §3.3.1).
 
-grey image (region of interest, zoom) -> Gaussian smoothing -> Canny -> dilation ->
-probabilistic Hough segments, merged -> (segments erased) contours fitted with
-ellipses [+ Hough circles] -> sectors; eigenvalue corners scored by contours;
-GLCM texture over large contours.  Coordinates are mapped back to full-image pixels.
+:func:`extract_layer0` runs named stages, each a function with its inputs and outputs in
+view:
 
-Operators for rendered scenes, each used only when a preset enables it:
-``colour_edges`` (colour-aware Canny instead of ``canny``), ``polygon_lines`` (polygon
-sides of the thin edge chains instead of the Hough transform), ``hough_circles.refine``
-(circles moved onto the best-supported outline), ``corners.colour`` and
-``corners.edge_mask_px`` (corners pooled over colour channels, near edges only) and
-``texture.chroma_gain`` (texture regions delimited by chroma-weighted edges).
+1. :func:`crop_and_zoom` - the region of interest, scaled by the preset's zoom;
+2. :func:`estimate_image` - what the picture is like: ink polarity, stroke width,
+   filled shapes, impulse share, Gaussian sigma, JPEG blocking;
+3. :func:`denoise` - impulse noise removed where the estimate (or a drawing) calls for
+   it;
+4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, per colour
+   channel in scenes) with thresholds raised to the measured noise, the dilated band,
+   the closed band and its ridge;
+5. :func:`drawing_primitives` or :func:`scene_primitives` - sectors and line
+   segments: in drawings, curves standing alone first, then Hough segments on the band
+   with the stroke repairs (short strokes from their thin edges, corners closed along
+   drawn gaps, strokes shared by shapes side by side split), then curves joined to
+   lines; in scenes, polygon sides of the thin edge chains and near-exact curves;
+6. :func:`circle_sectors` - Hough circles refined onto their outline (scenes);
+7. :func:`corner_points` and :func:`textures_of` - eigenvalue corners scored by
+   contours and line junctions; co-occurrence textures;
+8. :func:`to_evidence` - everything mapped back to full-image pixels.
 
-Line repairs for line drawings (synthetic preset): ``hough_lines.edge_threshold`` (a
-second Hough transform on the thin edges of strokes still unexplained),
-``line_merge.corner_reach_px`` (ends that stop short of a line along a drawn gap are
-moved onto it); chords of curves are only those of ellipses the sector fits accept.
+Constants of the stages live here, beside the stage that reads them; a preset
+(:mod:`hmlv.vision.presets`) sets only what differs between datasets.  Lengths of the
+drawing stage grow with the measured stroke width beyond :data:`STROKE_UNIT_PX`.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -53,6 +62,7 @@ from hmlv.vision.operators.ellipses import (
     ridge_map,
     snap_to_sectors,
 )
+from hmlv.vision.operators.estimate import IMPULSE_LEVEL, ImageEstimate, estimate_image
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
     close_corners,
@@ -64,9 +74,73 @@ from hmlv.vision.operators.lines import (
 )
 from hmlv.vision.operators.polylines import drop_contained, joined_segments, polygon_segments
 from hmlv.vision.operators.texture import texture_regions
-from hmlv.vision.presets import Preset
+from hmlv.vision.presets import Preset, VisionParams
+from hmlv.vision.routines.tolerances import Tolerances
 
-__all__ = ["extract_layer0", "check_roi", "parse_roi"]
+__all__ = [
+    "extract_layer0",
+    "check_roi",
+    "parse_roi",
+    "View",
+    "EdgeMaps",
+    "Primitives",
+    "crop_and_zoom",
+    "denoise",
+    "edge_maps",
+    "drawing_primitives",
+    "scene_primitives",
+    "circle_sectors",
+    "corner_points",
+    "textures_of",
+    "to_evidence",
+]
+
+# -- constants of the stages ---------------------------------------------------------
+#: strokes up to this wide (pixels) use the drawing stage's lengths as they are; wider
+#: strokes scale them by ``stroke / STROKE_UNIT_PX``
+STROKE_UNIT_PX = 5.0
+#: dilation of the edge map: iterations of a 3 x 3 square
+DILATE_ITERATIONS = 1
+#: thickness (pixels) of the strokes that erase found lines and curves from the band
+ERASE_PX = 11
+#: smallest semi-axis (pixels) of a fitted ellipse
+MIN_AXIS_PX = 6.0
+#: an arc covering this many degrees is a full ellipse; extents on 10-degree bins
+FULL_MIN_DEG, BIN_DEG = 300.0, 10.0
+#: drawings: an arc's extent also counts stretches of the ellipse this close (pixels)
+#: to the drawing's centre lines (where erased lines touch the curve)
+ARC_SUPPORT_PX = 2.0
+#: drawings: line ends this close (pixels) to an arc's major-axis vertex move onto it
+SNAP_PX = 24.0
+#: drawings: straightness check of Hough segments: strip half-width, largest bow,
+#: smallest share of supporting centre-line points, end extension (pixels)
+STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
+#: drawings: second Hough transform on the thin edges of unexplained strokes:
+#: threshold, shortest segment, largest gap
+EDGE_HOUGH = (20, 20.0, 3.0)
+#: drawings: a line end stopping this short (pixels) of another line, over a drawn gap,
+#: moves onto it
+CORNER_REACH_PX = 24.0
+#: drawings: a line is cut to its longest run on the drawing (grown by this many
+#: pixels) and dropped when that run is less than this share of its span on it
+BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
+#: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
+POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
+#: scenes: joined sides: largest end gap and distance from the other's line (pixels)
+JOIN_GAP_PX, JOIN_DISTANCE_PX = 3.0, 3.0
+#: Hough circles: accumulator resolution, least centre distance, Canny threshold,
+#: smallest radius; refinement search (share of the radius) and least outline cover
+CIRCLE_DP, CIRCLE_MIN_DIST, CIRCLE_PARAM1, CIRCLE_MIN_RADIUS = 1.0, 20.0, 100.0, 8
+CIRCLE_SEARCH_REL, CIRCLE_MIN_COVER = 0.25, 0.6
+#: corners: most corners, least distance (pixels), block size, contour scoring radius
+#: factor, least contour area, largest score; scenes look within 2 px of an edge
+CORNER_MAX, CORNER_MIN_DISTANCE, CORNER_BLOCK = 200, 7.0, 3
+CORNER_RADIUS_FACTOR, CORNER_MIN_AREA, CORNER_MAX_SCORE = 1.6, 100.0, 1.0e6
+SCENE_CORNER_EDGE_PX = 2
+#: impulses above this share of the pixels are removed in scenes too
+SCENE_IMPULSE_SHARE = 5e-4
+#: Canny thresholds are at least this many times the measured Gaussian noise sigma
+NOISE_LOW, NOISE_HIGH = 1.0, 3.0
 
 
 def parse_roi(text: str | None) -> tuple[int, int, int, int] | None:
@@ -110,6 +184,51 @@ def check_roi(roi, width: int, height: int) -> tuple[int, int, int, int]:
     return x, y, w, h
 
 
+@dataclass(frozen=True)
+class View:
+    """The pixels the operators see: a region of interest, zoomed.
+
+    ``x0``, ``y0``: the region's offset in the full image; ``zoom``: its scale;
+    ``size``: the full image's ``(width, height)``.
+    """
+
+    pixels: np.ndarray
+    x0: int
+    y0: int
+    zoom: float
+    size: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class EdgeMaps:
+    """Edge maps of one view (:func:`edge_maps`).
+
+    ``grey`` the denoised grey image; ``smooth`` it smoothed; ``colour`` the smoothed
+    colour image (``None`` for grey images); ``edges`` thin Canny edges; ``band`` the
+    dilated edges; ``closed`` the band closed (one region per stroke); ``ridge`` the
+    closed band's distance transform.
+    """
+
+    grey: np.ndarray
+    smooth: np.ndarray
+    colour: np.ndarray | None
+    edges: np.ndarray
+    band: np.ndarray
+    closed: np.ndarray
+    ridge: np.ndarray
+
+
+@dataclass(frozen=True)
+class Primitives:
+    """Line segments ``float[n, 4]`` and sectors found on a view, with the edge band
+    left once stand-alone curves are erased (``band``, what corners and textures
+    delimit regions by)."""
+
+    segments: np.ndarray
+    sectors: list[Sector]
+    band: np.ndarray
+
+
 def extract_layer0(
     image: np.ndarray,
     preset: Preset,
@@ -117,7 +236,7 @@ def extract_layer0(
     roi: tuple[int, int, int, int] | None = None,
     image_name: str = "<array>",
 ) -> Layer0:
-    """Run the layer-0 operators of a preset on an image.
+    """Run the layer-0 stages of a preset on an image.
 
     Parameters
     ----------
@@ -135,274 +254,290 @@ def extract_layer0(
     Layer0
         Lines (longest first), sectors (longest arc first), corners, textures.
     """
-    p = preset.params
+    p, tol = preset.params, preset.tolerances
+    view = crop_and_zoom(image, roi, p.zoom)
+    estimate = estimate_image(view.pixels)
+    clean = denoise(view.pixels, estimate, p.pipeline)
+    colour = view.pixels if p.pipeline == "scene" and view.pixels.ndim == 3 else None
+    maps = edge_maps(clean, estimate, p, colour)
+    found = (drawing_primitives(maps, estimate, p, tol, view.zoom) if p.pipeline == "drawing"
+             else scene_primitives(maps, p, view.zoom))
+    sectors = merge_sectors(found.sectors + circle_sectors(maps, p, view.zoom),
+                            center_px=tol.same_center_px * view.zoom)
+    corners = corner_points(maps, found, p, view.zoom)
+    textures = textures_of(clean, maps, found.band, p, view.zoom)
+    return to_evidence(image_name, view, found.segments, sectors, corners, textures)
+
+
+def crop_and_zoom(image: np.ndarray, roi: tuple[int, int, int, int] | None,
+                  zoom: float) -> View:
+    """Stage 1: the region of interest (checked against the image), scaled by ``zoom``."""
     height, width = image.shape[:2]
     x0, y0 = 0, 0
     if roi is not None:
         x0, y0, w, h = check_roi(roi, width, height)
         image = image[y0 : y0 + h, x0 : x0 + w]
-    zoom = p.zoom
     if zoom != 1.0:
         image = cv2.resize(image, dsize=None, fx=zoom, fy=zoom, interpolation=cv2.INTER_LINEAR)
-    grey = as_grey(image)
-    if p.smoothing.impulse_threshold > 0:
-        grey = despeckle(grey, threshold=p.smoothing.impulse_threshold)
+    return View(image, x0, y0, zoom, (width, height))
 
-    smooth = gaussian_smooth(grey, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-    cn = p.canny
-    if p.colour_edges.enabled and image.ndim == 3:
-        edges = _colour_edges(image, p)
-    elif cn.colour and image.ndim == 3:
-        colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-        edges = canny_colour(
-            colour, low=cn.low, high=cn.high, aperture=cn.aperture, l2_gradient=cn.l2_gradient
-        )
+
+def denoise(pixels: np.ndarray, estimate: ImageEstimate, pipeline: str) -> np.ndarray:
+    """Stage 3: the grey image with impulse noise removed.
+
+    Drawings always go through :func:`~hmlv.vision.operators.edges.despeckle` (it
+    leaves a clean drawing as it was); scenes when the estimated impulse share exceeds
+    :data:`SCENE_IMPULSE_SHARE`.
+    """
+    grey = as_grey(pixels)
+    if pipeline == "drawing" or estimate.impulse_share > SCENE_IMPULSE_SHARE:
+        grey = despeckle(grey, threshold=IMPULSE_LEVEL)
+    return grey
+
+
+def _canny_thresholds(p: VisionParams, estimate: ImageEstimate) -> tuple[float, float]:
+    """The preset's Canny thresholds, raised to the measured noise."""
+    return (max(p.canny.low, NOISE_LOW * estimate.sigma),
+            max(p.canny.high, NOISE_HIGH * estimate.sigma))
+
+
+def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
+              colour: np.ndarray | None = None) -> EdgeMaps:
+    """Stage 4: smoothed images, Canny edges, the dilated and the closed band.
+
+    Drawings: Canny of the smoothed grey image; scenes: Canny of each channel of the
+    smoothed colour image (``colour``, the view's pixels; grey images fall back to
+    grey Canny), combined.
+    """
+    k = p.smoothing.ksize
+    smooth = gaussian_smooth(grey, ksize=k)
+    colour_smooth = gaussian_smooth(colour, ksize=k) if colour is not None else None
+    low, high = _canny_thresholds(p, estimate)
+    if p.pipeline == "scene" and colour_smooth is not None:
+        edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:
-        edges = canny(
-            smooth, low=cn.low, high=cn.high, aperture=cn.aperture, l2_gradient=cn.l2_gradient
-        )
-    band = dilate(edges, iterations=p.dilation.iterations, ksize=p.dilation.ksize)
-
+        edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
+    band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
     closed = band
     if p.ellipses.close_px > 1:
         kernel = np.ones((p.ellipses.close_px, p.ellipses.close_px), np.uint8)
         closed = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
+    return EdgeMaps(grey, smooth, colour_smooth, edges, band, closed, ridge_map(closed))
+
+
+def _sector_fitter(maps: EdgeMaps, p: VisionParams, zoom: float, drawing: bool):
+    """``fit(mask, split)``: sectors of a mask with the preset's ellipse tolerances."""
     ep = p.ellipses
-    erase = max(1, round(ep.erase_px * zoom))
 
-    ridge_img = ridge_map(closed)  # one distance transform serves all later steps
-    drawn = closed  # the whole drawing, before anything is erased: support of the curves
-
-    def sectors_of(mask: np.ndarray, split: bool = False) -> list[Sector]:
+    def fit(mask: np.ndarray, split: bool = False) -> list[Sector]:
         return fit_sectors(
-            mask,
-            ridge=ridge_img,
-            split=split,
-            min_points=ep.min_points,
-            max_residual_px=ep.max_residual_px * zoom,
-            max_residual_rel=ep.max_residual_rel,
-            min_axis_px=ep.min_axis_px * zoom,
-            max_axis_px=ep.max_axis_px * zoom,
-            min_extent_deg=ep.min_extent_deg,
-            full_min_deg=ep.full_min_deg,
-            bin_deg=ep.bin_deg,
-            support_px=ep.support_px * zoom,
-            support_mask=drawn,
+            mask, ridge=maps.ridge, split=split, min_points=ep.min_points,
+            max_residual_px=ep.max_residual_px * zoom, max_residual_rel=ep.max_residual_rel,
+            min_axis_px=MIN_AXIS_PX * zoom, max_axis_px=ep.max_axis_px * zoom,
+            min_extent_deg=ep.min_extent_deg, full_min_deg=FULL_MIN_DEG, bin_deg=BIN_DEG,
+            support_px=(ARC_SUPPORT_PX if drawing else 0.0) * zoom, support_mask=maps.closed,
         )
 
-    # 1. curves standing alone (a whole connected part fits an ellipse) are taken first
-    # and removed, so that the Hough transform cannot cut them into chords
-    sectors: list[Sector] = sectors_of(closed) if ep.enabled else []
+    return fit
+
+
+def _curves_joined_to_lines(maps: EdgeMaps, closed: np.ndarray, ridge: np.ndarray,
+                            segs: np.ndarray, p: VisionParams, zoom: float, erase: int, fit):
+    """Segments that are chords of curves dropped; the curves left once the lines are
+    erased fitted as sectors.  ``ridge``: centre-line points of ``closed``.  Returns
+    ``(segments, sectors, curves mask)``."""
+    ep = p.ellipses
+    curves = erase_segments(closed, segs, thickness=erase)
+    if len(segs):
+        pieces = centreline_groups(curves, min_points=5, ridge=maps.ridge)
+        chords = chord_segments(
+            segs, pieces, ridge, reach_px=erase / 2 + 3 * zoom, strip_px=STRIP_PX * zoom,
+            max_residual_px=ep.max_residual_px * zoom, min_axis_px=MIN_AXIS_PX * zoom,
+            max_axis_px=ep.max_axis_px * zoom,
+        )
+        if chords.any():
+            segs = segs[~chords]
+            curves = erase_segments(closed, segs, thickness=erase)
+    return segs, fit(curves, split=True), curves
+
+
+def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
+                       tol: Tolerances, zoom: float) -> Primitives:
+    """Stage 5 for line drawings: curves, Hough segments and the stroke repairs.
+
+    Curves standing alone are fitted and erased first (so the Hough transform cannot
+    cut them into chords); Hough segments of the band are merged, checked for
+    straightness on the centre lines, shortened by the dilation, and cut to their run
+    on the drawing; curves joined to lines are fitted once the lines are erased; short
+    strokes neither explains are taken from their thin edges; lines along sectors are
+    dropped, line ends snapped to arc vertices, moved onto the line they stop short of,
+    and split where other lines end on them.  Lengths scale with the stroke width
+    beyond :data:`STROKE_UNIT_PX`.
+    """
+    s = zoom * max(1.0, estimate.stroke_px / STROKE_UNIT_PX)
+    erase = max(1, round(ERASE_PX * s))
+    fit = _sector_fitter(maps, p, zoom, drawing=True)
+    sectors = fit(maps.closed)
+    band, closed = maps.band, maps.closed
     if sectors:
         band = erase_sectors(band, sectors, thickness=erase)
         closed = erase_sectors(closed, sectors, thickness=erase)
+    hl, lm = p.hough_lines, p.line_merge
+    merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
+             "gap_px": lm.gap_px * zoom}
+    straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
+                "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
+    raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
+                         max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)
+    segs = merge_segments(raw, **merge)
+    ridge = centreline_points(closed, maps.ridge)
+    segs = straight_segments(segs, ridge, **straight)
+    segs = _shorten(merge_segments(segs, **merge), DILATE_ITERATIONS)
+    if len(segs):
+        r = max(0, round(BAND_GROW_PX * s))
+        near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        segs, share = longest_on_band(segs, near)
+        segs = segs[share >= MIN_BAND_SHARE]
+    segs, found, curves = _curves_joined_to_lines(maps, closed, ridge, segs, p, zoom, erase,
+                                                  fit)
+    sectors += found
+    rest = erase_sectors(curves, found, thickness=erase) if found else curves
+    segs = _lines_on_edges(segs, maps.edges, rest, merge, straight, zoom)
+    segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
+    if sectors:
+        segs = snap_to_sectors(segs, sectors, reach_px=SNAP_PX * s,
+                               tol_px=(2.0 * ARC_SUPPORT_PX + 1.0) * zoom)
+    min_angle = 90.0 - tol.perpendicular_deg
+    segs = close_corners(segs, maps.closed, reach_px=CORNER_REACH_PX * s,
+                         tol_px=tol.meet_px * zoom, min_angle_deg=min_angle)
+    segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
+                              min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
+    return Primitives(segs, sectors, band)
 
-    # 2. straight segments
-    ridge = centreline_points(closed, ridge_img)
-    hl = p.hough_lines
-    pl = p.polygon_lines
-    if pl.enabled:
-        # thin edge chains where the (sector-erased) band still is
-        raw = polygon_segments(
-            np.where(band > 0, edges, 0).astype(np.uint8),
-            epsilon_px=pl.epsilon_px * zoom,
-            min_length=pl.min_length * zoom,
-            max_rms_px=pl.max_rms_px * zoom,
-            max_sagitta_px=pl.max_sagitta_px * zoom,
-        )
-    else:
-        raw = hough_segments(
-            band,
-            threshold=hl.threshold,
-            min_length=hl.min_length * zoom,
-            max_gap=hl.max_gap * zoom,
-            rho=hl.rho,
-            theta_deg=hl.theta_deg,
-        )
+
+def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives:
+    """Stage 5 for rendered and photographed scenes: exact curves, polygon sides.
+
+    Curves standing alone are fitted and erased first; segments are the straight
+    sides of Douglas-Peucker polygons of the thin edge chains (they end at corners),
+    merged, with sides contained in others dropped and (``line_merge.join_angle_deg``)
+    sides continuing each other joined; chords of curves are dropped and the curves
+    joined to lines fitted.
+    """
+    erase = max(1, round(ERASE_PX * zoom))
+    fit = _sector_fitter(maps, p, zoom, drawing=False)
+    sectors = fit(maps.closed)
+    band, closed = maps.band, maps.closed
+    if sectors:
+        band = erase_sectors(band, sectors, thickness=erase)
+        closed = erase_sectors(closed, sectors, thickness=erase)
     lm = p.line_merge
-    segs = merge_segments(
-        raw, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom, gap_px=lm.gap_px * zoom
+    raw = polygon_segments(
+        np.where(band > 0, maps.edges, 0).astype(np.uint8), epsilon_px=POLY_EPSILON_PX * zoom,
+        min_length=p.hough_lines.min_length * zoom, max_rms_px=POLY_RMS_PX * zoom,
+        max_sagitta_px=POLY_SAGITTA_PX * zoom,
     )
-    if pl.enabled:
-        segs = drop_contained(segs, distance_px=lm.distance_px * zoom)
-        if pl.join_angle_deg > 0:
-            segs = joined_segments(segs, angle_deg=pl.join_angle_deg,
-                                   distance_px=pl.join_distance_px * zoom,
-                                   gap_px=pl.join_gap_px * zoom)
-    else:
-        # (polygon sides are already fitted to the thin chains and end at the corners)
-        segs = straight_segments(
-            segs,
-            ridge,
-            strip_px=lm.strip_px * zoom,
-            max_sagitta_px=lm.max_sagitta_px * zoom,
-            min_support=lm.min_support,
-            extend_px=lm.extend_px * zoom,
-        )
-        segs = merge_segments(
-            segs, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom, gap_px=lm.gap_px * zoom
-        )
-        # dilation grows the band by this much at each end of a stroke
-        grow = p.dilation.iterations * (p.dilation.ksize // 2)
-        segs = _shorten(segs, grow)
-        if lm.min_band_share > 0 and len(segs):
-            # merging can chain Hough pieces that cross nearby strokes at a small angle
-            # into one straight segment that leaves the drawing between them
-            r = max(0, round(lm.band_grow_px * zoom))
-            near = cv2.dilate(drawn, np.ones((2 * r + 1, 2 * r + 1), np.uint8)) if r else drawn
-            segs, share = longest_on_band(segs, near)
-            segs = segs[share >= lm.min_band_share]
+    segs = merge_segments(raw, angle_deg=lm.angle_deg, distance_px=lm.distance_px * zoom,
+                          gap_px=lm.gap_px * zoom)
+    segs = drop_contained(segs, distance_px=lm.distance_px * zoom)
+    if lm.join_angle_deg > 0:
+        segs = joined_segments(segs, angle_deg=lm.join_angle_deg,
+                               distance_px=JOIN_DISTANCE_PX * zoom, gap_px=JOIN_GAP_PX * zoom)
+    ridge = centreline_points(closed, maps.ridge)
+    segs, found, _ = _curves_joined_to_lines(maps, closed, ridge, segs, p, zoom, erase, fit)
+    sectors += found
+    segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
+    return Primitives(segs, sectors, band)
 
-    # 3. curves joined to lines: what is left once the lines are erased
-    if ep.enabled:
-        curves = erase_segments(closed, segs, thickness=erase, extend=ep.erase_extend_px * zoom)
-        if len(segs):
-            # segments that continue curve pieces smoothly are chords of a curve
-            pieces = centreline_groups(curves, min_points=5, ridge=ridge_img)
-            chords = chord_segments(
-                segs,
-                pieces,
-                ridge,
-                reach_px=erase / 2 + 3 * zoom,
-                strip_px=lm.strip_px * zoom,
-                max_residual_px=ep.max_residual_px * zoom,
-                min_axis_px=ep.min_axis_px * zoom,
-                max_axis_px=ep.max_axis_px * zoom,
-            )
-            if chords.any():
-                segs = segs[~chords]
-                curves = erase_segments(
-                    closed, segs, thickness=erase, extend=ep.erase_extend_px * zoom
-                )
-        found = sectors_of(curves, split=True)
-        sectors += found
-        if hl.edge_threshold > 0 and not pl.enabled:
-            # 4. strokes neither a line nor a curve explains: lines on their thin edges
-            rest = erase_sectors(curves, found, thickness=erase) if found else curves
-            segs = _lines_on_edges(segs, edges, rest, p, zoom)
-        segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
-        if ep.snap_px > 0 and sectors:
-            segs = snap_to_sectors(
-                segs, sectors, reach_px=ep.snap_px * zoom, tol_px=(2.0 * ep.support_px + 1.0) * zoom
-            )
-    if lm.corner_reach_px > 0 and not pl.enabled:
-        segs = close_corners(
-            segs,
-            drawn,
-            reach_px=lm.corner_reach_px * zoom,
-            tol_px=preset.tolerances.meet_px * zoom,
-            min_angle_deg=90.0 - preset.tolerances.perpendicular_deg,
-        )
-    if lm.junction_split:
-        # collinear edges of shapes side by side, drawn as one stroke: add the pieces
-        segs = split_at_junctions(
-            segs,
-            tol_px=preset.tolerances.meet_px * zoom,
-            tol_rel=preset.tolerances.meet_rel,
-            min_piece_px=2.0 * lm.strip_px * zoom,
-            min_angle_deg=90.0 - preset.tolerances.perpendicular_deg,
-        )
-    hc = p.hough_circles
-    if hc.enabled:
-        planes = [smooth]
-        if hc.colour and image.ndim == 3:
-            colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-            planes = [np.ascontiguousarray(colour[:, :, k]) for k in range(colour.shape[2])]
-        circles = np.vstack(
-            [
-                hough_circles(
-                    plane,
-                    dp=hc.dp,
-                    min_dist=hc.min_dist * zoom,
-                    param1=hc.param1,
-                    param2=hc.param2,
-                    min_radius=round(hc.min_radius * zoom),
-                    max_radius=round(hc.max_radius * zoom),
-                )
-                for plane in planes
-            ]
-        )
-        if hc.refine:
+
+def circle_sectors(maps: EdgeMaps, p: VisionParams, zoom: float) -> list[Sector]:
+    """Stage 6: Hough circles of each smoothed colour channel (the grey image when
+    there is no colour), each refined onto the best-supported circle of the edges
+    nearby and refitted as an ellipse; circles with too little outline are dropped."""
+    if not p.hough_circles.enabled:
+        return []
+    planes = [maps.smooth]
+    if maps.colour is not None:
+        planes = [np.ascontiguousarray(maps.colour[:, :, k]) for k in range(3)]
+    circles = np.vstack([
+        hough_circles(plane, dp=CIRCLE_DP, min_dist=CIRCLE_MIN_DIST * zoom,
+                      param1=CIRCLE_PARAM1, param2=p.hough_circles.param2,
+                      min_radius=round(CIRCLE_MIN_RADIUS * zoom), max_radius=0)
+        for plane in planes
+    ])
+    return [Sector(centre, axes, angle, 0.0, 360.0, True)
             for centre, axes, angle, _ in refine_circles(
-                edges, circles, search_rel=hc.refine_search_rel, min_cover=hc.refine_min_cover
-            ):
-                sectors.append(Sector(centre, axes, angle, 0.0, 360.0, True))
-        else:
-            for cx, cy, r in circles:
-                sectors.append(Sector((cx, cy), (r, r), 0.0, 0.0, 360.0, True))
-    sectors = merge_sectors(sectors, center_px=preset.tolerances.same_center_px * zoom)
+                maps.edges, circles, search_rel=CIRCLE_SEARCH_REL, min_cover=CIRCLE_MIN_COVER)]
 
-    corners = np.zeros((0, 2))
+
+def corner_points(maps: EdgeMaps, found: Primitives, p: VisionParams, zoom: float) -> np.ndarray:
+    """Stage 7a: eigenvalue corners kept by the thesis's contour scoring, plus line
+    junctions (``corners.junction_px``).  Scenes pool the colour channels and look
+    only near edges.  Returns ``float[n, 2]``."""
     cp = p.corners
-    if cp.enabled:
-        near_edges = None
-        if cp.edge_mask_px > 0:
-            near_edges = dilate(edges, iterations=cp.edge_mask_px, ksize=3)
-        corner_image = smooth
-        if cp.colour and image.ndim == 3:
-            corner_image = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-        find = colour_corners if cp.colour else eigen_corners
-        found = find(
-            corner_image,
-            max_corners=cp.max_corners,
-            quality=cp.quality,
-            min_distance=cp.min_distance * zoom,
-            block_size=cp.block_size,
-            use_harris=cp.use_harris,
-            mask=near_edges,
-        )
-        contours, _ = cv2.findContours(band, mode=cv2.RETR_EXTERNAL, method=cv2.CHAIN_APPROX_SIMPLE)
-        scores = score_contours(
-            found,
-            list(contours),
-            radius_factor=cp.radius_factor,
-            min_contour_area=cp.min_contour_area * zoom * zoom,
-        )
-        corners = select_corners(found, scores, max_score=cp.max_score * zoom * zoom)
-        if cp.junction_px > 0:
-            corners = add_junctions(corners, line_junctions(segs, reach_px=cp.junction_px * zoom),
-                                    cp.min_distance * zoom)
+    if not cp.enabled:
+        return np.zeros((0, 2))
+    scene = p.pipeline == "scene" and maps.colour is not None
+    near = dilate(maps.edges, iterations=SCENE_CORNER_EDGE_PX, ksize=3) if scene else None
+    find = colour_corners if scene else eigen_corners
+    points = find(maps.colour if scene else maps.smooth, max_corners=CORNER_MAX,
+                  quality=cp.quality, min_distance=CORNER_MIN_DISTANCE * zoom,
+                  block_size=CORNER_BLOCK, use_harris=False, mask=near)
+    contours, _ = cv2.findContours(found.band, mode=cv2.RETR_EXTERNAL,
+                                   method=cv2.CHAIN_APPROX_SIMPLE)
+    scores = score_contours(points, list(contours), radius_factor=CORNER_RADIUS_FACTOR,
+                            min_contour_area=CORNER_MIN_AREA * zoom * zoom)
+    corners = select_corners(points, scores, max_score=CORNER_MAX_SCORE * zoom * zoom)
+    if cp.junction_px > 0:
+        corners = add_junctions(
+            corners, line_junctions(found.segments, reach_px=cp.junction_px * zoom),
+            CORNER_MIN_DISTANCE * zoom)
+    return corners
 
-    textures = []
+
+def textures_of(grey: np.ndarray, maps: EdgeMaps, band: np.ndarray, p: VisionParams,
+                zoom: float) -> list:
+    """Stage 7b: co-occurrence textures of the regions the band (or, with
+    ``texture.chroma_gain``, the chroma-weighted Lab edges) delimits."""
     tp = p.texture
-    if tp.enabled:
-        regions = band
-        if tp.chroma_gain > 0 and image.ndim == 3:
-            regions = _chroma_band(image, p)
-        textures = texture_regions(
-            grey,
-            regions,
-            min_area=tp.min_area * zoom * zoom,
-            levels=tp.levels,
-            distance=tp.distance,
-            max_regions=tp.max_regions,
-        )
+    if not tp.enabled:
+        return []
+    regions = band
+    if tp.chroma_gain > 0 and maps.colour is not None:
+        edges = canny_lab(maps.colour, low=p.canny.low, high=p.canny.high,
+                          chroma_gain=tp.chroma_gain, lightness_gain=tp.lightness_gain,
+                          aperture=p.canny.aperture)
+        regions = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
+        if p.ellipses.close_px > 1:
+            kernel = np.ones((p.ellipses.close_px, p.ellipses.close_px), np.uint8)
+            regions = cv2.morphologyEx(regions, op=cv2.MORPH_CLOSE, kernel=kernel)
+    return texture_regions(grey, regions, min_area=tp.min_area * zoom * zoom,
+                           levels=tp.levels, distance=tp.distance, max_regions=50)
+
+
+def to_evidence(image_name: str, view: View, segs: np.ndarray, sectors: list[Sector],
+                corners: np.ndarray, textures: list) -> Layer0:
+    """Stage 8: primitives mapped from view to full-image pixels, as layer-0 evidence."""
+    zoom, x0, y0 = view.zoom, view.x0, view.y0
 
     def pt(x: float, y: float) -> tuple[float, float]:
         return (float(x) / zoom + x0, float(y) / zoom + y0)
 
     lines = [Line(pt(a, b), pt(c, d)) for a, b, c, d in segs]
     out_sectors = [
-        Sector(
-            pt(*s.center),
-            (s.axes[0] / zoom, s.axes[1] / zoom),
-            s.angle,
-            s.start,
-            s.end,
-            s.full,
-        )
+        Sector(pt(*s.center), (s.axes[0] / zoom, s.axes[1] / zoom), s.angle, s.start, s.end,
+               s.full)
         for s in sectors
         if all(math.isfinite(v) for v in (*s.center, *s.axes))
     ]
     out_corners = [Corner(pt(x, y)) for x, y in corners]
     out_textures = [Texture(tuple(pt(x, y) for x, y in poly), feats) for poly, feats in textures]
-    return Layer0.from_primitives(
-        image_name, (width, height), lines, out_sectors, out_corners, out_textures
-    )
+    return Layer0.from_primitives(image_name, view.size, lines, out_sectors, out_corners,
+                                  out_textures)
 
 
-def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, p,
-                    zoom: float) -> np.ndarray:
+def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, merge: dict,
+                    straight: dict, zoom: float) -> np.ndarray:
     """``segs`` with the Hough segments of the thin edges inside ``rest`` merged in.
 
     ``rest`` is the band left once the lines and curves found so far are erased.  On the
@@ -411,79 +546,27 @@ def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, p,
     check and stays unexplained; its two thin edges give its direction exactly, and
     merging joins them into its centre line, or onto a found line that stopped short.
     The new segments pass the same straightness check as the first ones, on the thin
-    edge points (the closed band's centre line runs between strokes a few pixels
-    apart, such as a train's cab side beside its body side).
+    edge points.
     """
-    hl, lm = p.hough_lines, p.line_merge
+    threshold, min_length, max_gap = EDGE_HOUGH
     rest_edges = np.where(rest > 0, edges, 0).astype(np.uint8)
-    thin = hough_segments(
-        rest_edges,
-        threshold=hl.edge_threshold,
-        min_length=hl.edge_min_length * zoom,
-        max_gap=hl.edge_max_gap * zoom,
-        rho=hl.rho,
-        theta_deg=hl.theta_deg,
-    )
+    thin = hough_segments(rest_edges, threshold=threshold, min_length=min_length * zoom,
+                          max_gap=max_gap * zoom, rho=1.0, theta_deg=1.0)
     if len(thin) == 0:
         return segs
-    merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
-             "gap_px": lm.gap_px * zoom}
     ys, xs = np.nonzero(rest_edges)
-    thin = straight_segments(
-        merge_segments(thin, **merge),
-        np.stack([xs, ys], axis=1).astype(np.float64),
-        strip_px=lm.strip_px * zoom,
-        max_sagitta_px=lm.max_sagitta_px * zoom,
-        min_support=lm.min_support,
-        extend_px=lm.extend_px * zoom,
-    )
+    thin = straight_segments(merge_segments(thin, **merge),
+                             np.stack([xs, ys], axis=1).astype(np.float64), **straight)
     if len(thin) == 0:
         return segs
-    grow = p.dilation.iterations * (p.dilation.ksize // 2)
-    return merge_segments(np.vstack([segs, _shorten(thin, grow)]), **merge)
-
-
-def _colour_edges(image: np.ndarray, p) -> np.ndarray:
-    """The ``colour_edges`` operator: Canny per RGB channel, or on chroma-scaled Lab."""
-    ce, cn = p.colour_edges, p.canny
-    colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-    if ce.chroma_gain > 0:
-        return canny_lab(
-            colour,
-            low=ce.low,
-            high=ce.high,
-            chroma_gain=ce.chroma_gain,
-            aperture=cn.aperture,
-            l2_gradient=cn.l2_gradient,
-        )
-    return canny_colour(
-        colour, low=ce.low, high=ce.high, aperture=cn.aperture, l2_gradient=cn.l2_gradient
-    )
-
-
-def _chroma_band(image: np.ndarray, p) -> np.ndarray:
-    """Dilated and closed Canny edges of the chroma-weighted Lab image (texture regions)."""
-    colour = gaussian_smooth(image, ksize=p.smoothing.ksize, sigma=p.smoothing.sigma)
-    ce = p.colour_edges
-    low, high = (ce.low, ce.high) if ce.enabled else (p.canny.low, p.canny.high)
-    edges = canny_lab(
-        colour,
-        low=low,
-        high=high,
-        chroma_gain=p.texture.chroma_gain,
-        lightness_gain=p.texture.lightness_gain,
-        aperture=p.canny.aperture,
-        l2_gradient=p.canny.l2_gradient,
-    )
-    band = dilate(edges, iterations=p.dilation.iterations, ksize=p.dilation.ksize)
-    if p.ellipses.close_px > 1:
-        kernel = np.ones((p.ellipses.close_px, p.ellipses.close_px), np.uint8)
-        band = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
-    return band
+    return merge_segments(np.vstack([segs, _shorten(thin, DILATE_ITERATIONS)]), **merge)
 
 
 def _shorten(segs: np.ndarray, amount: float) -> np.ndarray:
-    """Move both ends of each segment inwards by ``amount`` (never past the middle)."""
+    """Move both ends of each segment inwards by ``amount`` (never past the middle).
+
+    Dilation grows the band by one pixel per iteration at each end of a stroke.
+    """
     if amount <= 0 or len(segs) == 0:
         return segs
     d = segs[:, 2:] - segs[:, :2]

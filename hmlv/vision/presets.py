@@ -1,11 +1,16 @@
-"""Parameter presets of the layer-0 operators and the routine tolerances, as data files.
+"""Parameter presets of the layer-0 front end and the routine tolerances, as data files.
 
-``hmlv/vision/presets/<name>.json`` holds Table 4.1 of the thesis for one dataset:
-section ``"initial"`` (initial processing, strict) and ``"active"`` (active vision,
-relaxed), each a mapping ``group -> {field: value}`` over the groups of
-:class:`VisionParams`, and section ``"tolerances"`` (fields of
-:class:`~hmlv.vision.routines.tolerances.Tolerances`).  Fields a file leaves out
-keep the dataclass defaults.
+``hmlv/vision/presets/<name>.json`` holds one dataset's values: section ``"initial"``
+(initial processing, strict) and ``"active"`` (active vision, relaxed), each a mapping
+``group -> {field: value}`` over the groups of :class:`VisionParams`, and section
+``"tolerances"`` (the settable fields of
+:class:`~hmlv.vision.routines.tolerances.Tolerances`, :data:`TOLERANCE_KEYS`).  Fields a
+file leaves out keep the dataclass defaults.
+
+Only what differs between datasets is a key; everything else is a constant of its
+stage in :mod:`hmlv.vision.extract` or measured on the image
+(:func:`hmlv.vision.operators.estimate.estimate_image`).  Every key is documented
+in ``docs/presets.md``, written by ``python -m hmlv.vision.presets --doc docs/presets.md``.
 
 Overrides use dotted keys: ``"canny.low"``, ``"hough_lines.min_length"``,
 ``"tolerances.perpendicular_deg"``, ``"zoom"``.
@@ -13,8 +18,12 @@ Overrides use dotted keys: ``"canny.low"``, ``"hough_lines.min_length"``,
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import inspect
 import json
+import sys
+import textwrap
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -26,10 +35,7 @@ from hmlv.vision.routines.tolerances import Tolerances
 __all__ = [
     "SmoothingParams",
     "CannyParams",
-    "DilationParams",
     "HoughLineParams",
-    "ColourEdgeParams",
-    "PolygonLineParams",
     "LineMergeParams",
     "EllipseParams",
     "HoughCircleParams",
@@ -38,273 +44,150 @@ __all__ = [
     "VisionParams",
     "Preset",
     "PRESET_NAMES",
+    "PIPELINES",
+    "TOLERANCE_KEYS",
+    "ALL_KEYS",
     "load_preset",
     "parse_overrides",
+    "key_docs",
+    "presets_markdown",
 ]
 
 PRESET_NAMES = ("synthetic", "icub", "real")
+#: the two line-and-edge stages of :mod:`hmlv.vision.extract`
+PIPELINES = ("drawing", "scene")
 
 
 @dataclass(frozen=True)
 class SmoothingParams:
-    """Gaussian smoothing (``cv2.GaussianBlur``); ``ksize`` odd, 0 or 1 turns it off.
+    """Smoothing before the edge operators."""
 
-    ``impulse_threshold`` > 0: first, isolated pixels that differ from their 3 x 3
-    median by more than this are replaced by it, and impulses stuck to strokes too
-    when the image has many (:func:`hmlv.vision.operators.edges.despeckle`).
-    """
-
+    #: side of the Gaussian kernel (``cv2.GaussianBlur``) smoothing the image before
+    #: edges and corners are found; odd, 0 or 1 turns smoothing off
     ksize: int = 9
-    sigma: float = 0.0
-    impulse_threshold: float = 0.0
 
 
 @dataclass(frozen=True)
 class CannyParams:
-    """Canny edge detector (``cv2.Canny``); ``colour``: on each RGB channel, combined."""
+    """Canny edges (``cv2.Canny``): of the grey image in drawings, of each colour
+    channel (combined) in scenes."""
 
+    #: Canny's lower hysteresis threshold (gradient magnitude)
     low: float = 10.0
+    #: Canny's upper hysteresis threshold (gradient magnitude)
     high: float = 70.0
+    #: Sobel aperture of Canny's gradient: 3, 5 or 7
     aperture: int = 3
-    l2_gradient: bool = False
-    colour: bool = False
-
-
-@dataclass(frozen=True)
-class ColourEdgeParams:
-    """Colour-aware edges for rendered scenes, replacing ``canny`` when ``enabled``.
-
-    Canny with thresholds ``low``/``high`` on the smoothed colour image: on each RGB
-    channel, combined (``chroma_gain`` 0), or on the Lab image with its chroma scaled by
-    ``chroma_gain`` (:mod:`hmlv.vision.operators.colour_edges`).  ``canny`` keeps the
-    thesis's operator and values for reference.
-    """
-
-    enabled: bool = False
-    low: float = 10.0
-    high: float = 40.0
-    chroma_gain: float = 0.0
-
-
-@dataclass(frozen=True)
-class DilationParams:
-    """Dilation of the edge map (``cv2.dilate``) with a ``ksize`` square kernel."""
-
-    iterations: int = 1
-    ksize: int = 3
 
 
 @dataclass(frozen=True)
 class HoughLineParams:
-    """Probabilistic Hough transform (``cv2.HoughLinesP``).
+    """Straight segments: probabilistic Hough on the edge band (drawings) or polygon
+    sides of the thin edge chains (scenes)."""
 
-    ``threshold`` is the accumulator threshold, ``min_length`` the shortest segment
-    and ``max_gap`` the link threshold (largest gap bridged along a segment).
-
-    ``edge_threshold`` > 0: once lines and curves are found, a second transform runs on
-    the thin (undilated) Canny edges of the strokes still unexplained, with that
-    threshold, ``edge_min_length`` and ``edge_max_gap``; its straight segments are
-    merged into the found ones.  On the dilated band a short stroke's votes spread over
-    a few degrees (segments crossing the band diagonally win), so short edges come out
-    at the wrong angle or not at all; the two thin edges of a stroke give it exactly,
-    and merging joins them into the stroke's centre line (not used with
-    ``polygon_lines``).
-    """
-
+    #: drawings: accumulator threshold of the probabilistic Hough transform
+    #: (``cv2.HoughLinesP``) on the dilated edge band
     threshold: int = 120
+    #: shortest segment in pixels (drawings: Hough segments; scenes: polygon sides)
     min_length: float = 50.0
+    #: drawings: largest gap in pixels the Hough transform bridges along a segment
     max_gap: float = 5.0
-    rho: float = 1.0
-    theta_deg: float = 1.0
-    edge_threshold: int = 0
-    edge_min_length: float = 20.0
-    edge_max_gap: float = 3.0
-
-
-@dataclass(frozen=True)
-class PolygonLineParams:
-    """Line segments as polygon sides of the thin edge chains, replacing the Hough
-    transform when ``enabled`` (:mod:`hmlv.vision.operators.polylines`).
-
-    Douglas-Peucker with tolerance ``epsilon_px``; sides of at least ``min_length`` whose
-    points lie within ``max_rms_px`` (RMS) of their line and bow by at most
-    ``max_sagitta_px`` are kept; duplicates are merged with ``line_merge``'s tolerances.
-    With ``join_angle_deg`` > 0, two sides that continue each other end to end (ends
-    within ``join_gap_px``, directions within ``join_angle_deg``, far ends within
-    ``join_distance_px`` of the other's line) also give their union
-    (:func:`hmlv.vision.operators.polylines.joined_segments`).
-    """
-
-    enabled: bool = False
-    epsilon_px: float = 2.0
-    min_length: float = 15.0
-    max_rms_px: float = 1.0
-    max_sagitta_px: float = 0.7
-    join_angle_deg: float = 0.0
-    join_gap_px: float = 3.0
-    join_distance_px: float = 3.0
 
 
 @dataclass(frozen=True)
 class LineMergeParams:
-    """Merging of collinear duplicate Hough segments into one segment per edge.
+    """Merging of collinear duplicate segments into one segment per edge."""
 
-    Also the straightness check that drops chords of curves and refits and extends the
-    kept segments (``strip_px``, ``max_sagitta_px``, ``min_support``, ``extend_px``; see
-    :func:`hmlv.vision.operators.lines.straight_segments`).
-    ``junction_split``: also give the pieces of a segment between the points where
-    other segments' ends meet it (:func:`hmlv.vision.operators.lines.split_at_junctions`).
-    ``corner_reach_px`` > 0: segment ends that stop short of another segment, with the
-    gap drawn, are moved onto it, at most that far and half the segment's length
-    (:func:`hmlv.vision.operators.lines.close_corners`).
-    ``min_band_share`` > 0: each segment is cut to its longest unbroken run on the drawn
-    band grown by ``band_grow_px`` and dropped when that run is less than this share of
-    its span on the band (:func:`~hmlv.vision.operators.lines.longest_on_band`):
-    merging can chain Hough pieces that cross nearby strokes at a small angle into one
-    straight segment that leaves the drawing between them.
-    """
-
+    #: largest angle in degrees between two segments merged into one
     angle_deg: float = 4.0
+    #: largest distance in pixels of one segment's ends from the other's line, to merge
     distance_px: float = 5.0
+    #: largest gap in pixels between the ends of two collinear segments, to merge
     gap_px: float = 12.0
-    strip_px: float = 5.0
-    max_sagitta_px: float = 1.5
-    min_support: float = 0.3
-    extend_px: float = 1.2
-    junction_split: bool = False
-    corner_reach_px: float = 0.0
-    min_band_share: float = 0.0
-    band_grow_px: float = 2.0
+    #: scenes: two polygon sides continuing each other end to end (directions within
+    #: this many degrees) also give their union; 0 turns joining off
+    join_angle_deg: float = 0.0
 
 
 @dataclass(frozen=True)
 class EllipseParams:
-    """Contours with ellipse fitting (``cv2.findContours`` + ``cv2.fitEllipse``).
+    """Ellipse fits (``cv2.fitEllipse``) on curved parts of the drawing: sectors."""
 
-    The edge band is closed with a ``close_px`` square kernel (joining the two Canny
-    edges of one stroke) and the found lines are erased with ``erase_px`` thick strokes
-    (lengthened by ``erase_extend_px`` at both ends);
-    a connected part with at least ``min_points`` centre-line points becomes a sector
-    when the RMS distance of its points to the fitted ellipse is at most ``max_residual_px`` (plus
-    ``max_residual_rel`` times the minor semi-axis); the semi-axes must lie in
-    ``[min_axis_px, max_axis_px]``.  An arc covering at least ``full_min_deg`` is full;
-    the arc's extent is measured on ``bin_deg`` wide bins of the parametric angle.
-    ``support_px`` > 0: the extent also counts the stretches of the fitted ellipse
-    that lie within that distance of the drawing's centre lines (where erased lines
-    touch the curve).  ``snap_px`` > 0: line ends within that distance of a found arc's
-    major-axis vertex (the vertex within ``2 support_px + 1`` of the line) are moved
-    onto it (:func:`hmlv.vision.operators.ellipses.snap_to_sectors`).
-    """
-
-    enabled: bool = True
+    #: fewest centre-line points of a curve fitted with an ellipse
     min_points: int = 25
+    #: largest RMS distance in pixels of a curve's points from its fitted ellipse ...
     max_residual_px: float = 1.5
+    #: ... plus this much times the ellipse's minor semi-axis
     max_residual_rel: float = 0.05
-    min_axis_px: float = 6.0
-    max_axis_px: float = 1000.0
+    #: shortest arc in degrees of the fitted ellipse that is a sector
     min_extent_deg: float = 60.0
-    full_min_deg: float = 300.0
-    bin_deg: float = 10.0
-    erase_px: int = 11
-    erase_extend_px: float = 0.0
+    #: largest semi-axis in pixels of a sector
+    max_axis_px: float = 1000.0
+    #: side of the square kernel closing the edge band before curves are fitted (joins
+    #: the two edges of one stroke)
     close_px: int = 5
-    support_px: float = 0.0
-    snap_px: float = 0.0
 
 
 @dataclass(frozen=True)
 class HoughCircleParams:
-    """Hough circles (``cv2.HoughCircles`` with ``HOUGH_GRADIENT``).
+    """Hough circles (``cv2.HoughCircles``, on each colour channel, each refined onto
+    the best-supported outline nearby) for round objects in scenes."""
 
-    ``refine``: each circle is moved to the best-supported circle of the Canny edges
-    nearby (centre and radius within ``refine_search_rel`` of the radius) and refitted
-    as an ellipse; circles supported over less than ``refine_min_cover`` of the turn are
-    dropped (:mod:`hmlv.vision.operators.circle_refine`).  ``colour``: circles of each
-    channel of the smoothed colour image, pooled (an orange ball on a tan table has
-    hardly any grey-level outline).
-    """
-
+    #: look for Hough circles (round objects)
     enabled: bool = False
-    dp: float = 1.0
-    min_dist: float = 20.0
-    param1: float = 100.0
+    #: accumulator threshold of the circle centres (smaller finds more circles)
     param2: float = 40.0
-    min_radius: int = 5
-    max_radius: int = 0
-    refine: bool = False
-    refine_search_rel: float = 0.25
-    refine_min_cover: float = 0.6
-    colour: bool = False
 
 
 @dataclass(frozen=True)
 class CornerParams:
-    """Eigenvalue corners (``cv2.goodFeaturesToTrack``) with contour scoring (§3.3.1).
+    """Eigenvalue corners (``cv2.goodFeaturesToTrack``) scored by contours (thesis §3.3.1)."""
 
-    Corners within ``radius_factor`` times the equivalent radius ``sqrt(area / pi)``
-    of a contour's centre (contour area at least ``min_contour_area``) are selected
-    for it; the contour's score is ``variance / n_selected`` (variance = sum of the
-    variances of x and y of the selected corners); corners of contours whose score is
-    at most ``max_score`` are kept.  ``edge_mask_px`` > 0: corners are looked for only
-    within that many pixels of a Canny edge (fine texture away from every outline, as a
-    rendered table's, then cannot crowd out the objects' corners).  ``colour``: corners of
-    each RGB channel of the smoothed image, pooled (a vertex between colours of equal
-    grey level has no grey-level corner).  ``junction_px`` > 0: where two line segments
-    end together (ends within that many pixels, directions 20 degrees or more apart) is
-    a corner too, and replaces the detected corners within ``min_distance`` of it
-    (:func:`hmlv.vision.operators.corners.line_junctions`).
-    """
-
+    #: look for eigenvalue corners and line junctions
     enabled: bool = False
-    max_corners: int = 200
+    #: corner quality level, relative to the strongest corner of the image
     quality: float = 0.01
-    min_distance: float = 7.0
-    block_size: int = 3
-    use_harris: bool = False
-    radius_factor: float = 1.6
-    min_contour_area: float = 100.0
-    max_score: float = 1.0e6
-    edge_mask_px: int = 0
-    colour: bool = False
+    #: > 0: where two line segments end together (ends within this many pixels) is a
+    #: corner too, replacing detected corners near it
     junction_px: float = 0.0
 
 
 @dataclass(frozen=True)
 class TextureParams:
-    """Grey-level co-occurrence texture over contour regions (§4.5.1).
+    """Grey-level co-occurrence texture over contour regions (thesis §4.5.1)."""
 
-    ``chroma_gain`` > 0 (colour images): the regions are delimited by Canny edges
-    (``colour_edges.low``/``high`` when those are enabled, else ``canny``'s) of the Lab
-    image with chroma scaled by ``chroma_gain`` and
-    lightness by ``lightness_gain`` (shadows then do not join a region), instead of the
-    main edge band.
-    """
-
+    #: measure co-occurrence textures of contour regions
     enabled: bool = False
+    #: smallest region area in square pixels
     min_area: float = 400.0
+    #: grey levels of the co-occurrence matrix
     levels: int = 16
+    #: pixel offset of the co-occurrence pairs
     distance: int = 1
-    max_regions: int = 50
+    #: > 0 (colour images): regions are delimited by edges of the Lab image with its
+    #: chroma scaled by this much (the object's colour, not its shadow, bounds it)
     chroma_gain: float = 0.0
+    #: with ``chroma_gain``: the Lab image's lightness is scaled by this much
     lightness_gain: float = 1.0
 
 
 @dataclass(frozen=True)
 class VisionParams:
-    """All layer-0 operator parameters of one column of Table 4.1."""
+    """All layer-0 parameters of one column (initial or active) of a preset."""
 
+    #: ``drawing`` (grey Canny, Hough segments with the stroke repairs, curves first)
+    #: or ``scene`` (colour Canny, polygon sides of the thin edge chains, exact curves)
+    pipeline: str = "drawing"
+    #: scale factor applied to the image (region) before the operators run
+    zoom: float = 1.0
     smoothing: SmoothingParams = field(default_factory=SmoothingParams)
     canny: CannyParams = field(default_factory=CannyParams)
-    dilation: DilationParams = field(default_factory=DilationParams)
     hough_lines: HoughLineParams = field(default_factory=HoughLineParams)
     line_merge: LineMergeParams = field(default_factory=LineMergeParams)
     ellipses: EllipseParams = field(default_factory=EllipseParams)
     hough_circles: HoughCircleParams = field(default_factory=HoughCircleParams)
     corners: CornerParams = field(default_factory=CornerParams)
     texture: TextureParams = field(default_factory=TextureParams)
-    zoom: float = 1.0
-    colour_edges: ColourEdgeParams = field(default_factory=ColourEdgeParams)
-    polygon_lines: PolygonLineParams = field(default_factory=PolygonLineParams)
 
 
 @dataclass(frozen=True)
@@ -315,6 +198,19 @@ class Preset:
     relaxed: bool
     params: VisionParams
     tolerances: Tolerances
+
+
+#: The tolerances a preset may set (those the datasets need differently); the other
+#: fields of :class:`Tolerances` keep their defaults.
+TOLERANCE_KEYS = (
+    "perpendicular_deg", "parallel_deg", "meet_px", "meet_rel", "duplicate_px",
+    "min_line_px", "size_ratio_min", "length_ratio_min", "similar_length_rel",
+    "line_dist_min_px", "line_dist_max_rel", "sector_parallel_deg", "round_ratio",
+    "sector_max_axis_px", "full_curve_deg", "cyl_axes_rel", "cyl_sector_offaxis_deg",
+    "gap_min_px", "gap_max_px", "square_side_rel", "square_angle_deg", "abut_px",
+    "translate_min_rel", "translate_max_rel", "texture_min_area", "texture_contrast_max",
+    "texture_homogeneity_min", "cube_cover_min",
+)
 
 
 def _scalar_keys(cls: type, prefix: str = "") -> dict[str, type]:
@@ -331,11 +227,17 @@ def _scalar_keys(cls: type, prefix: str = "") -> dict[str, type]:
 
 
 _PARAM_KEYS = _scalar_keys(VisionParams)
-_TOL_KEYS = {f"tolerances.{k}": t for k, t in _scalar_keys(Tolerances).items()}
+_TOL_TYPES = _scalar_keys(Tolerances)
+_TOL_KEYS = {f"tolerances.{k}": _TOL_TYPES[k] for k in TOLERANCE_KEYS}
+#: every settable key: dotted name -> type
 ALL_KEYS = {**_PARAM_KEYS, **_TOL_KEYS}
 
 
 def _coerce(key: str, value: Any, kind: type, where: str) -> Any:
+    if kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}'{key}' should be a name; got {value!r}")
+        return value.strip()
     if isinstance(value, str):
         text = value.strip()
         if kind is bool:
@@ -411,6 +313,11 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _preset_data(name: str) -> dict:
+    text = resources.files("hmlv.vision").joinpath("presets", f"{name}.json").read_text("utf-8")
+    return json.loads(text)
+
+
 def load_preset(
     name: str = "synthetic",
     *,
@@ -424,7 +331,7 @@ def load_preset(
     name : str
         ``"synthetic"``, ``"icub"`` or ``"real"``.
     relaxed : bool, optional
-        Use the "active vision" (relaxed) column of Table 4.1 instead of "initial".
+        Use the "active vision" (relaxed) column instead of "initial".
     overrides : mapping, optional
         Dotted keys (``"canny.low"``, ``"tolerances.parallel_deg"``) to values; string
         values are parsed (the CLI's ``--set``).
@@ -443,8 +350,7 @@ def load_preset(
             f"unknown preset '{name}'{did_you_mean(name, PRESET_NAMES)}; "
             f"choose one of {', '.join(PRESET_NAMES)}"
         )
-    text = resources.files("hmlv.vision").joinpath("presets", f"{name}.json").read_text("utf-8")
-    data = json.loads(text)
+    data = _preset_data(name)
     where = f"preset '{name}': "
     column = "active" if relaxed else "initial"
     params = _check_keys(_flatten(data.get(column, {}), "", where), _PARAM_KEYS, where)
@@ -460,6 +366,9 @@ def load_preset(
 
 
 def _validate(p: VisionParams) -> None:
+    if p.pipeline not in PIPELINES:
+        raise ConfigError(f"'pipeline' should be one of {', '.join(PIPELINES)}; "
+                          f"got '{p.pipeline}'{did_you_mean(p.pipeline, PIPELINES)}")
     if p.smoothing.ksize > 1 and p.smoothing.ksize % 2 == 0:
         raise ConfigError(f"'smoothing.ksize' should be odd; got {p.smoothing.ksize}")
     if p.canny.aperture not in (3, 5, 7):
@@ -468,3 +377,96 @@ def _validate(p: VisionParams) -> None:
         raise ConfigError(f"'zoom' should be positive; got {p.zoom}")
     if p.texture.levels < 2 or p.texture.levels > 256:
         raise ConfigError(f"'texture.levels' should be in [2, 256]; got {p.texture.levels}")
+
+
+def _field_comments(cls: type) -> dict[str, str]:
+    """Field name -> the ``#:`` comment lines above it in the class's source."""
+    source = textwrap.dedent(inspect.getsource(cls))
+    lines = source.splitlines()
+    out: dict[str, str] = {}
+    for node in ast.parse(source).body[0].body:
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            doc: list[str] = []
+            k = node.lineno - 2
+            while k >= 0 and lines[k].strip().startswith("#:"):
+                doc.insert(0, lines[k].strip()[2:].strip())
+                k -= 1
+            out[node.target.id] = " ".join(doc).replace("``", "`")
+    return out
+
+
+def key_docs() -> dict[str, str]:
+    """Every settable key (:data:`ALL_KEYS`) -> its one-paragraph description."""
+    docs: dict[str, str] = {}
+
+    def walk(cls: type, prefix: str) -> None:
+        comments = _field_comments(cls)
+        defaults = cls()
+        for f in dataclasses.fields(cls):
+            value = getattr(defaults, f.name)
+            if dataclasses.is_dataclass(value):
+                walk(type(value), f"{prefix}{f.name}.")
+            else:
+                docs[f"{prefix}{f.name}"] = comments.get(f.name, "")
+
+    walk(VisionParams, "")
+    tol = _field_comments(Tolerances)
+    docs.update({f"tolerances.{k}": tol.get(k, "") for k in TOLERANCE_KEYS})
+    return docs
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and value == int(value):
+        return str(int(value))
+    return str(value)
+
+
+def presets_markdown() -> str:
+    """The text of ``docs/presets.md``: every key, its meaning, default and values."""
+    columns = [(n, r) for n in PRESET_NAMES for r in (False, True)]
+    loaded = {c: load_preset(c[0], relaxed=c[1]) for c in columns}
+
+    def value(preset: Preset, key: str) -> Any:
+        obj: Any = preset.tolerances if key.startswith("tolerances.") else preset.params
+        for part in key.removeprefix("tolerances.").split("."):
+            obj = getattr(obj, part)
+        return obj
+
+    default = Preset("default", False, VisionParams(), Tolerances())
+    head = " | ".join(f"{n} {'active' if r else 'initial'}" for n, r in columns)
+    out = [
+        "# Vision presets: every key",
+        "",
+        "<!-- generated by `python -m hmlv.vision.presets --doc docs/presets.md`; do not edit -->",
+        "",
+        f"A preset (`hmlv/vision/presets/NAME.json`) sets the {len(ALL_KEYS)} keys below, "
+        "in an `initial` column (the first look) and an `active` column (active vision's "
+        "relaxed look); tolerances are shared by both. `--set KEY=VALUE` overrides one. "
+        "Everything else the front end needs is measured on the image (stroke width, "
+        "noise, polarity: `hmlv.vision.operators.estimate`) or is a constant of its stage "
+        "in `hmlv/vision/extract.py`.",
+        "",
+        f"| key | type | default | {head} | meaning |",
+        "|---" * (4 + len(columns)) + "|",
+    ]
+    for key, doc in key_docs().items():
+        kind = ALL_KEYS[key].__name__
+        cells = " | ".join(_show(value(loaded[c], key)) for c in columns)
+        out.append(f"| `{key}` | {kind} | {_show(value(default, key))} | {cells} | {doc} |")
+    out.append("")
+    return "\n".join(out)
+
+
+def _main(argv: list[str]) -> None:
+    """``python -m hmlv.vision.presets --doc PATH``: write docs/presets.md to PATH."""
+    from hmlv._io import write_text
+
+    if len(argv) != 2 or argv[0] != "--doc":
+        raise ConfigError("usage: python -m hmlv.vision.presets --doc docs/presets.md")
+    write_text(argv[1], presets_markdown())
+
+
+if __name__ == "__main__":  # pragma: no cover - the generator of docs/presets.md
+    _main(sys.argv[1:])

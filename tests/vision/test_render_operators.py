@@ -119,10 +119,11 @@ def test_corners_only_near_edges():
     bumps[20:190:16, 190:290:16] = 1.0
     bumps = cv2.GaussianBlur(bumps, (0, 0), 4)
     img = np.clip(img + (40 / bumps.max()) * bumps[:, :, None], 0, 255).astype(np.uint8)
-    over = {"hough_circles.enabled": False, "corners.colour": False}
-    free = load_preset("icub", relaxed=True, overrides={**over, "corners.edge_mask_px": 0})
+    # the drawing pipeline looks for corners everywhere, the scene pipeline near edges
+    over = {"hough_circles.enabled": False}
+    free = load_preset("icub", relaxed=True, overrides={**over, "pipeline": "drawing"})
     masked = load_preset("icub", relaxed=True, overrides=over)
-    assert masked.params.corners.edge_mask_px > 0
+    assert masked.params.pipeline == "scene"
     free_pts = [c.p for c in extract_layer0(img, free).corners.values()]
     pts = [c.p for c in extract_layer0(img, masked).corners.values()]
     assert sum(p[0] > 180 for p in free_pts) > 20

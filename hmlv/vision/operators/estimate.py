@@ -1,0 +1,155 @@
+"""What an image is like, measured before any threshold is set.
+
+:func:`estimate_image` returns an :class:`ImageEstimate`: the ink's polarity (dark on
+light or light on dark, Otsu's split of the grey histogram with the ink the minority
+class), its stroke width (twice the distance-transform value on the ink's ridge), the
+share of ink, whether shapes are filled, the image's scale (its diagonal), and the
+noise: the fraction of impulse pixels (far from their 3 x 3 median), the Gaussian
+sigma of Immerkaer (1996) measured away from edges, and JPEG blocking (gradient on the
+8-pixel block grid against elsewhere).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+__all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
+           "jpeg_blocking"]
+
+#: a pixel this far (grey levels) from its 3 x 3 median is an impulse
+IMPULSE_LEVEL = 60.0
+
+
+@dataclass(frozen=True)
+class ImageEstimate:
+    """Measured properties of one image (see :func:`estimate_image`)."""
+
+    #: ``True``: the ink is darker than the paper
+    dark_ink: bool
+    #: stroke width in pixels (the ink's median thickness)
+    stroke_px: float
+    #: share of the pixels that are ink
+    ink_share: float
+    #: the ink forms filled regions (thick against the image) rather than strokes
+    filled: bool
+    #: image diagonal in pixels
+    diagonal_px: float
+    #: fraction of pixels that are impulses (salt-and-pepper)
+    impulse_share: float
+    #: Gaussian noise sigma in grey levels (Immerkaer, away from edges)
+    sigma: float
+    #: ratio of the mean gradient across 8-pixel block borders to elsewhere (1: none)
+    blocking: float
+
+
+def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
+    """Share of pixels farther than ``level`` from their 3 x 3 median that stand alone.
+
+    A pixel is an impulse when it is far from its median and no more than one of its
+    eight neighbours is within ``level / 2`` of it (a stroke's pixels have neighbours
+    like themselves).
+    """
+    med = cv2.medianBlur(grey, 3)
+    far = np.abs(grey.astype(np.int16) - med.astype(np.int16)) > level
+    if not far.any():
+        return 0.0
+    g = grey.astype(np.int16)
+    pad = np.pad(g, 1, mode="edge")
+    h, w = g.shape
+    similar = np.zeros(g.shape, np.int8)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            if dy == 1 and dx == 1:
+                continue
+            similar += np.abs(pad[dy:dy + h, dx:dx + w] - g) <= level / 2
+    return float(np.count_nonzero(far & (similar <= 1))) / grey.size
+
+
+def noise_sigma(grey: np.ndarray) -> float:
+    """Gaussian noise sigma by Immerkaer's Laplacian-difference estimator.
+
+    Only pixels away from strong edges (Sobel magnitude under its 90th percentile
+    and under 3 times its median plus 8) count, so drawings' strokes do not read as
+    noise.
+    """
+    g = grey.astype(np.float32)
+    kernel = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+    lap = np.abs(cv2.filter2D(g, -1, kernel, borderType=cv2.BORDER_REPLICATE))[1:-1, 1:-1]
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1, 1:-1]
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1, 1:-1]
+    mag = np.hypot(gx, gy)
+    limit = min(float(np.percentile(mag, 90)), 3.0 * float(np.median(mag)) + 8.0)
+    flat = lap[mag <= limit]
+    if flat.size < 100:
+        return 0.0
+    return float(math.sqrt(math.pi / 2.0) * flat.mean() / 6.0)
+
+
+def jpeg_blocking(grey: np.ndarray) -> float:
+    """Mean absolute horizontal and vertical difference across 8-pixel block borders,
+    over the mean elsewhere (about 1 without JPEG blocking, higher with it)."""
+    g = grey.astype(np.float32)
+    dx = np.abs(np.diff(g, axis=1)).mean(axis=0)
+    dy = np.abs(np.diff(g, axis=0)).mean(axis=1)
+    ratios = []
+    for d in (dx, dy):
+        if d.size < 16:
+            continue
+        on = d[7::8].mean()
+        off = np.delete(d, np.s_[7::8]).mean()
+        ratios.append((on + 1e-3) / (off + 1e-3))
+    return float(np.mean(ratios)) if ratios else 1.0
+
+
+def stroke_width(ink: np.ndarray) -> float:
+    """Median stroke width in pixels of a binary ink mask (0 when there is none).
+
+    The distance transform's value on the ink's ridge (pixels not below any
+    neighbour) is half the local width; twice its median, less the centre pixel, is
+    the width.
+    """
+    if not ink.any():
+        return 0.0
+    dist = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    ridge = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist > 0)
+    values = dist[ridge]
+    return float(max(1.0, 2.0 * np.median(values) - 1.0)) if values.size else 1.0
+
+
+def estimate_image(image: np.ndarray) -> ImageEstimate:
+    """Measure polarity, stroke width, filling, scale and noise of an image.
+
+    Parameters
+    ----------
+    image : ndarray
+        RGB or grey ``uint8``.
+
+    Returns
+    -------
+    ImageEstimate
+    """
+    grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    h, w = grey.shape
+    impulses = impulse_fraction(grey)
+    clean = cv2.medianBlur(grey, 3) if impulses > 0.001 else grey
+    level, mask = cv2.threshold(clean, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    light = mask > 0
+    dark_ink = np.count_nonzero(light) >= light.size / 2
+    ink = ~light if dark_ink else light
+    share = float(np.count_nonzero(ink)) / ink.size
+    width = stroke_width(ink)
+    diagonal = math.hypot(w, h)
+    return ImageEstimate(
+        dark_ink=bool(dark_ink),
+        stroke_px=width,
+        ink_share=share,
+        filled=bool(width > 0.02 * diagonal),
+        diagonal_px=diagonal,
+        impulse_share=impulses,
+        sigma=noise_sigma(clean),
+        blocking=jpeg_blocking(grey),
+    )
