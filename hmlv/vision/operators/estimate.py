@@ -54,19 +54,19 @@ def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
     like themselves).
     """
     med = cv2.medianBlur(grey, 3)
-    far = np.abs(grey.astype(np.int16) - med.astype(np.int16)) > level
-    if not far.any():
+    diff = cv2.absdiff(grey, med)
+    ys, xs = np.nonzero(diff > level)
+    if ys.size == 0:
         return 0.0
-    g = grey.astype(np.int16)
-    pad = np.pad(g, 1, mode="edge")
-    h, w = g.shape
-    similar = np.zeros(g.shape, np.int8)
+    pad = np.pad(grey.astype(np.int16), 1, mode="edge")
+    centre = pad[ys + 1, xs + 1]
+    similar = np.zeros(ys.size, np.int8)
     for dy in (0, 1, 2):
         for dx in (0, 1, 2):
             if dy == 1 and dx == 1:
                 continue
-            similar += np.abs(pad[dy:dy + h, dx:dx + w] - g) <= level / 2
-    return float(np.count_nonzero(far & (similar <= 1))) / grey.size
+            similar += np.abs(pad[ys + dy, xs + dx] - centre) <= level / 2
+    return float(np.count_nonzero(similar <= 1)) / grey.size
 
 
 def noise_sigma(grey: np.ndarray) -> float:
@@ -78,12 +78,19 @@ def noise_sigma(grey: np.ndarray) -> float:
     """
     g = grey.astype(np.float32)
     kernel = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
-    lap = np.abs(cv2.filter2D(g, -1, kernel, borderType=cv2.BORDER_REPLICATE))[1:-1, 1:-1]
-    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1, 1:-1]
-    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1, 1:-1]
-    mag = np.hypot(gx, gy)
-    limit = min(float(np.percentile(mag, 90)), 3.0 * float(np.median(mag)) + 8.0)
-    flat = lap[mag <= limit]
+    # every other pixel of every other row: the estimate, at a quarter of the cost
+    lap = np.abs(cv2.filter2D(g, -1, kernel, borderType=cv2.BORDER_REPLICATE))[1:-1:2, 1:-1:2]
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1:2, 1:-1:2]
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1:2, 1:-1:2]
+    mag = cv2.magnitude(gx, gy).ravel()
+    if mag.size < 100:
+        return 0.0
+    # percentiles from a histogram of whole grey levels (np.partition is slow on the
+    # many equal values of a clean drawing)
+    cum = np.cumsum(np.bincount(np.minimum(mag, 4095).astype(np.int32)))
+    p50, p90 = (int(np.searchsorted(cum, q * mag.size)) for q in (0.5, 0.9))
+    limit = min(float(p90), 3.0 * p50 + 8.0)
+    flat = lap.ravel()[mag <= limit]
     if flat.size < 100:
         return 0.0
     return float(math.sqrt(math.pi / 2.0) * flat.mean() / 6.0)
@@ -92,7 +99,7 @@ def noise_sigma(grey: np.ndarray) -> float:
 def jpeg_blocking(grey: np.ndarray) -> float:
     """Mean absolute horizontal and vertical difference across 8-pixel block borders,
     over the mean elsewhere (about 1 without JPEG blocking, higher with it)."""
-    g = grey.astype(np.float32)
+    g = grey.astype(np.int16)
     dx = np.abs(np.diff(g, axis=1)).mean(axis=0)
     dy = np.abs(np.diff(g, axis=0)).mean(axis=1)
     ratios = []
