@@ -38,7 +38,7 @@ from hmlv.errors import ConfigError
 from hmlv.vision.evidence import Layer0
 from hmlv.vision.geometry import Corner, Line, Sector, Texture
 from hmlv.vision.io import as_grey
-from hmlv.vision.operators.circle_refine import refine_circles
+from hmlv.vision.operators.circle_refine import refine_circles, supported_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
 from hmlv.vision.operators.colour_edges import canny_lab
@@ -132,6 +132,9 @@ JOIN_GAP_PX, JOIN_DISTANCE_PX = 3.0, 3.0
 #: smallest radius; refinement search (share of the radius) and least outline cover
 CIRCLE_DP, CIRCLE_MIN_DIST, CIRCLE_PARAM1, CIRCLE_MIN_RADIUS = 1.0, 20.0, 100.0, 8
 CIRCLE_SEARCH_REL, CIRCLE_MIN_COVER = 0.25, 0.6
+#: drawings: Hough circles on drawn strokes are nearly right; the refinement searches
+#: this share of the radius only, after the cheap support check
+DRAWN_CIRCLE_SEARCH_REL = 0.1
 #: corners: most corners, least distance (pixels), block size, contour scoring radius
 #: factor, least contour area, largest score; scenes look within 2 px of an edge
 CORNER_MAX, CORNER_MIN_DISTANCE, CORNER_BLOCK = 200, 7.0, 3
@@ -262,7 +265,7 @@ def extract_layer0(
     maps = edge_maps(clean, estimate, p, colour)
     found = (drawing_primitives(maps, estimate, p, tol, view.zoom) if p.pipeline == "drawing"
              else scene_primitives(maps, p, view.zoom))
-    sectors = merge_sectors(found.sectors + circle_sectors(maps, p, view.zoom),
+    sectors = merge_sectors(found.sectors + circle_sectors(maps, estimate, p, view.zoom),
                             center_px=tol.same_center_px * view.zoom)
     corners = corner_points(maps, found, p, view.zoom)
     textures = textures_of(clean, maps, found.band, p, view.zoom)
@@ -450,10 +453,17 @@ def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives
     return Primitives(segs, sectors, band)
 
 
-def circle_sectors(maps: EdgeMaps, p: VisionParams, zoom: float) -> list[Sector]:
-    """Stage 6: Hough circles of each smoothed colour channel (the grey image when
-    there is no colour), each refined onto the best-supported circle of the edges
-    nearby and refitted as an ellipse; circles with too little outline are dropped."""
+def circle_sectors(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
+                   zoom: float) -> list[Sector]:
+    """Stage 6: Hough circles (``hough_circles.enabled``).
+
+    Scenes: circles of each smoothed colour channel, each refined onto the
+    best-supported circle of the edges nearby and refitted as an ellipse (a shaded
+    sphere's Hough centre sits on its shading ring or shadow).  Drawings: circles of
+    the smoothed grey image that the edges follow over most of the turn (within half
+    the measured stroke width), refined within a tenth of their radius: wheels that
+    touch each other or the body, which the contour fits see as one curve.
+    """
     if not p.hough_circles.enabled:
         return []
     planes = [maps.smooth]
@@ -465,9 +475,14 @@ def circle_sectors(maps: EdgeMaps, p: VisionParams, zoom: float) -> list[Sector]
                       min_radius=round(CIRCLE_MIN_RADIUS * zoom), max_radius=0)
         for plane in planes
     ])
+    search = CIRCLE_SEARCH_REL
+    if p.pipeline == "drawing":
+        circles = supported_circles(maps.edges, circles, min_cover=CIRCLE_MIN_COVER,
+                                    tol_px=max(1.5, 0.5 * estimate.stroke_px + 1.0))
+        search = DRAWN_CIRCLE_SEARCH_REL
     return [Sector(centre, axes, angle, 0.0, 360.0, True)
             for centre, axes, angle, _ in refine_circles(
-                maps.edges, circles, search_rel=CIRCLE_SEARCH_REL, min_cover=CIRCLE_MIN_COVER)]
+                maps.edges, circles, search_rel=search, min_cover=CIRCLE_MIN_COVER)]
 
 
 def corner_points(maps: EdgeMaps, found: Primitives, p: VisionParams, zoom: float) -> np.ndarray:

@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from hmlv.vision.extract import extract_layer0
-from hmlv.vision.operators.circle_refine import refine_circle, refine_circles
+from hmlv.vision.operators.circle_refine import refine_circle, refine_circles, supported_circles
 from hmlv.vision.operators.colour_corners import colour_corners
 from hmlv.vision.operators.colour_edges import canny_lab, lab_chroma_image
 from hmlv.vision.operators.corners import eigen_corners
@@ -108,6 +108,21 @@ def test_refine_circles_drops_unsupported_candidates():
     kept = refine_circles(edges, np.array([[100.0, 100.0, 31.0], [40.0, 40.0, 20.0]]))
     assert len(kept) == 1
     assert math.dist(kept[0][0], (100, 100)) <= 0.5
+
+
+def test_supported_circles_keeps_drawn_wheels_that_touch():
+    # two drawn wheels touching each other and a line above them; a candidate between
+    # them and one of the wrong radius have no ring of edges
+    img = np.full((160, 220), 245, np.uint8)
+    for cx in (70, 110):
+        cv2.circle(img, (cx, 90), 20, 20, 2, cv2.LINE_AA)
+    cv2.line(img, (30, 70), (190, 70), 20, 2)
+    edges = canny(cv2.GaussianBlur(img, (9, 9), 0), low=10, high=70)
+    cands = np.array([[70.0, 90.0, 20.0], [110.0, 90.0, 20.0], [90.0, 90.0, 20.0],
+                      [70.0, 90.0, 12.0]])
+    kept = supported_circles(edges, cands, tol_px=2.5)
+    assert kept[:, :2].tolist() == [[70.0, 90.0], [110.0, 90.0]]
+    assert supported_circles(edges, np.zeros((0, 3))).shape == (0, 3)
 
 
 def test_corners_only_near_edges():

@@ -18,7 +18,7 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["refine_circle", "refine_circles"]
+__all__ = ["refine_circle", "refine_circles", "supported_circles"]
 
 
 def refine_circle(
@@ -140,3 +140,38 @@ def refine_circles(
         if fit is not None and fit[3] >= min_cover:
             out.append(fit)
     return out
+
+
+def supported_circles(
+    edges: np.ndarray,
+    circles: np.ndarray,
+    *,
+    tol_px: float = 1.5,
+    bin_deg: float = 5.0,
+    min_cover: float = 0.6,
+) -> np.ndarray:
+    """The candidates ``cx, cy, r`` whose own circle the edges support over at least
+    ``min_cover`` of the turn (``bin_deg`` direction bins with an edge pixel within
+    ``tol_px`` of it): the cheap check for drawn circles, whose Hough centre and radius
+    are already right.
+
+    Returns
+    -------
+    ndarray
+        ``float[m, 3]``, the supported candidates.
+    """
+    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    if not len(circles):
+        return circles
+    ys, xs = np.nonzero(edges)
+    pts = np.column_stack([xs, ys]).astype(np.float64)
+    n_bins = max(8, round(360.0 / bin_deg))
+    keep = np.zeros(len(circles), dtype=bool)
+    for i, (cx, cy, r) in enumerate(circles):
+        box = (np.abs(pts[:, 0] - cx) <= r + tol_px) & (np.abs(pts[:, 1] - cy) <= r + tol_px)
+        v = pts[box] - (cx, cy)
+        near = np.abs(np.hypot(v[:, 0], v[:, 1]) - r) <= tol_px
+        bins = ((np.degrees(np.arctan2(v[near, 1], v[near, 0])) % 360.0)
+                * (n_bins / 360.0)).astype(np.int64) % n_bins
+        keep[i] = len(np.unique(bins)) >= min_cover * n_bins
+    return circles[keep]
