@@ -99,6 +99,8 @@ __all__ = [
 #: strokes up to this wide (pixels) use the drawing stage's lengths as they are; wider
 #: strokes scale them by ``stroke / STROKE_UNIT_PX``
 STROKE_UNIT_PX = 5.0
+#: the largest such factor
+MAX_STROKE_SCALE = 3.0
 #: dilation of the edge map: iterations of a 3 x 3 square
 DILATE_ITERATIONS = 1
 #: thickness (pixels) of the strokes that erase found lines and curves from the band
@@ -308,9 +310,10 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
               colour: np.ndarray | None = None) -> EdgeMaps:
     """Stage 4: smoothed images, Canny edges, the dilated and the closed band.
 
-    Drawings: Canny of the smoothed grey image; scenes: Canny of each channel of the
-    smoothed colour image (``colour``, the view's pixels; grey images fall back to
-    grey Canny), combined.
+    Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
+    grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
+    each channel of the smoothed colour image (``colour``, the view's pixels; grey
+    images fall back to grey Canny), combined.
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
@@ -322,8 +325,12 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
         edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
     closed = band
-    if p.ellipses.close_px > 1:
-        kernel = np.ones((p.ellipses.close_px, p.ellipses.close_px), np.uint8)
+    close = p.ellipses.close_px
+    if p.pipeline == "drawing" and close > 1:
+        # the two edges of a stroke wider than STROKE_UNIT_PX lie farther apart
+        close = 2 * round(close * _stroke_scale(estimate) / 2 - 0.5) + 1
+    if close > 1:
+        kernel = np.ones((close, close), np.uint8)
         closed = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
     return EdgeMaps(grey, smooth, colour_smooth, edges, band, closed, ridge_map(closed))
 
@@ -375,9 +382,9 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     strokes neither explains are taken from their thin edges; lines along sectors are
     dropped, line ends snapped to arc vertices, moved onto the line they stop short of,
     and split where other lines end on them.  Lengths scale with the stroke width
-    beyond :data:`STROKE_UNIT_PX`.
+    beyond :data:`STROKE_UNIT_PX` (:func:`_stroke_scale`).
     """
-    s = zoom * max(1.0, estimate.stroke_px / STROKE_UNIT_PX)
+    s = zoom * _stroke_scale(estimate)
     erase = max(1, round(ERASE_PX * s))
     fit = _sector_fitter(maps, p, zoom, drawing=True)
     sectors = fit(maps.closed)
@@ -416,6 +423,15 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)
+
+
+def _stroke_scale(estimate: ImageEstimate) -> float:
+    """Factor of the drawing stage's lengths: 1 up to :data:`STROKE_UNIT_PX` wide strokes,
+    growing with wider ones up to :data:`MAX_STROKE_SCALE`; 1 for filled shapes (their
+    edges are thin whatever the ink's thickness)."""
+    if estimate.filled:
+        return 1.0
+    return min(MAX_STROKE_SCALE, max(1.0, estimate.stroke_px / STROKE_UNIT_PX))
 
 
 def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives:

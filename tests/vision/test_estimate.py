@@ -1,0 +1,79 @@
+"""Image estimates (polarity, stroke width, noise) and the front end on drawings of other
+styles: filled shapes, light ink on dark paper."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from hmlv.vision.extract import extract_layer0
+from hmlv.vision.operators.estimate import estimate_image
+from hmlv.vision.presets import load_preset
+
+SQUARE = [(80, 80), (240, 80), (240, 240), (80, 240)]
+TRIANGLE = [(340, 300), (560, 300), (430, 110)]
+
+
+def _sides(poly):
+    return [(poly[k], poly[(k + 1) % len(poly)]) for k in range(len(poly))]
+
+
+def _covered(side, lines, tol=3.5) -> bool:
+    """A line within ``tol`` px of the side's line covering 80 % of it."""
+    p, q = np.asarray(side[0], float), np.asarray(side[1], float)
+    length = float(np.linalg.norm(q - p))
+    u = (q - p) / length
+    n = np.array([-u[1], u[0]])
+    for line in lines:
+        a, b = np.asarray(line.p1) - p, np.asarray(line.p2) - p
+        if max(abs(a @ n), abs(b @ n)) <= tol:
+            lo, hi = sorted((float(a @ u), float(b @ u)))
+            if min(hi, length) - max(lo, 0.0) >= 0.8 * length:
+                return True
+    return False
+
+
+def _drawing(ink, paper, width, filled=False):
+    img = np.full((480, 640, 3), paper, np.uint8)
+    for poly in (SQUARE, TRIANGLE):
+        pts = np.array(poly, np.int32).reshape(-1, 1, 2)
+        if filled:
+            cv2.fillPoly(img, [pts], ink, cv2.LINE_AA)
+        else:
+            cv2.polylines(img, [pts], True, ink, width, cv2.LINE_AA)
+    return img
+
+
+def test_estimates_follow_the_drawing():
+    thin = estimate_image(_drawing((20, 20, 20), (245, 245, 245), 2))
+    thick = estimate_image(_drawing((20, 20, 20), (245, 245, 245), 7))
+    assert thin.dark_ink and not thin.filled
+    assert 1.0 <= thin.stroke_px <= 3.5 and 5.5 <= thick.stroke_px <= 9.0
+    assert thin.impulse_share < 1e-4 and thin.sigma < 1.0
+    inverted = estimate_image(_drawing((235, 235, 235), (30, 40, 60), 3))
+    assert not inverted.dark_ink
+    filled = estimate_image(_drawing((20, 20, 20), (245, 245, 245), 0, filled=True))
+    assert filled.filled
+    rng = np.random.default_rng(5)
+    # grey noise of sigma 8 on grey paper (no clipping): Immerkaer's estimate
+    noisy = _drawing((20, 20, 20), (200, 200, 200), 3).astype(float)
+    noisy = np.clip(noisy + rng.normal(0, 8, (*noisy.shape[:2], 1)), 0, 255).astype(np.uint8)
+    assert 6.5 <= estimate_image(noisy).sigma <= 9.5
+    salted = _drawing((20, 20, 20), (245, 245, 245), 3)
+    spots = rng.random(salted.shape[:2]) < 0.01
+    salted[spots] = 0
+    assert 0.005 <= estimate_image(salted).impulse_share <= 0.012
+
+
+def test_sides_of_filled_light_on_dark_and_thick_shapes_are_found():
+    preset = load_preset("synthetic")
+    for img in (_drawing((20, 20, 20), (245, 245, 245), 0, filled=True),
+                _drawing((235, 235, 235), (30, 40, 60), 2),
+                _drawing((20, 20, 20), (245, 245, 245), 8),
+                _drawing((30, 60, 150), (250, 235, 215), 1)):
+        lines = list(extract_layer0(img, preset).lines.values())
+        missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
+        assert not missed, missed
+        assert math.isfinite(len(lines)) and len(lines) <= 14
