@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -355,7 +356,8 @@ class _ClauseSet:
         self.index: dict[tuple, int] = {}
         self.rows: list[list] = []
 
-    def add(self, literals, var_types, weight, hard, formula, flipped, learnable, prior) -> None:
+    def add(self, literals, var_types, weight, hard, formula, flipped, learnable, prior,
+            span: SourceSpan | None = None) -> None:
         key = (literals, var_types)
         at = self.index.get(key)
         if at is None:
@@ -366,6 +368,10 @@ class _ClauseSet:
             return
         row = self.rows[at]
         row[2] += weight
+        if not hard and not math.isfinite(row[2]):
+            raise SemanticError(
+                "the weights of this clause and an equal one add up past the largest finite "
+                "number", span)
         row[3] = row[3] or hard
         if formula not in row[4]:
             row[4].append(formula)
@@ -543,7 +549,8 @@ def compile_model(
             )
             learnable = not formula.hard and not (formula.static and formula.weight)
             for literals, var_types, w, flipped in clauses:
-                clause_set.add(literals, var_types, w, formula.hard, index, flipped, learnable, w)
+                clause_set.add(literals, var_types, w, formula.hard, index, flipped, learnable, w,
+                               formula.span)
     _raise_collected(errors)
 
     user_predicates = [p for p in prep.predicates if p.function is None]

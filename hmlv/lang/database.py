@@ -24,6 +24,7 @@ import numpy as np
 from lark import Token, Transformer
 
 from hmlv.errors import DBSyntaxError, SourceSpan
+from hmlv.lang.limits import integer_text
 from hmlv.lang.parser import _Context, lark_cache, normalize_newlines, syntax_error
 
 __all__ = [
@@ -256,7 +257,11 @@ class _DBTransformer(Transformer):
     def _const(self, tok: Token) -> str:
         text = str(tok)
         if tok.type == "NUMBER":
-            return str(int(float(text)))
+            value = integer_text(text)
+            if value is None:
+                raise DBSyntaxError(f"integer '{text}' is out of range (integers are 64-bit)",
+                                    self.ctx.token_span(tok))
+            return value
         if tok.type == "NAME" and not text[0].isupper():
             raise DBSyntaxError(
                 f"constant '{text}' must begin with an upper-case letter or be a \"string\"",
@@ -327,8 +332,9 @@ def _lark_parse(text: str, ctx: _Context, parser: lark.Lark) -> list:
         raise syntax_error(exc, ctx, DBSyntaxError) from None
 
 
-def _int_or_name(text: str) -> str:
-    return str(int(text)) if text[0] in "-0123456789" else text
+def _int_or_name(text: str) -> str | None:
+    """A constant's canonical text (integers in decimal); ``None`` for an out-of-range one."""
+    return integer_text(text) if text[0] in "-0123456789" else text
 
 
 def _strict_atoms(text: str, lines: list[str]) -> tuple[tuple, ...] | None:
@@ -413,6 +419,25 @@ def _peel(words: list[np.ndarray], limit: int) -> tuple[np.ndarray, np.ndarray] 
     return codes, np.array(firsts, dtype=np.int64)
 
 
+#: tokens up to this many 8-byte words are compared word by word; longer ones by their bytes
+_MAX_WORDS = 8
+
+
+def _factorize_by_bytes(data: np.ndarray, starts: np.ndarray, ends: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_factorize` through a dictionary of the tokens' bytes (linear in their length)."""
+    raw = data.tobytes()
+    code_of: dict[bytes, int] = {}
+    first: list[int] = []
+    codes = np.empty(len(starts), dtype=np.int64)
+    for i, (s, e) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
+        code = code_of.setdefault(raw[s:e], len(code_of))
+        if code == len(first):
+            first.append(i)
+        codes[i] = code
+    return codes, np.array(first, dtype=np.int64)
+
+
 def _factorize(data: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, few: bool = False
                ) -> tuple[np.ndarray, np.ndarray]:
     """Equal byte strings get equal codes: ``(code of each token, first token of each code)``.
@@ -426,6 +451,8 @@ def _factorize(data: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, few: b
     n_words = -(-int(lengths.max(initial=0)) // 8)
     if n_words == 0:
         return np.zeros(len(starts), dtype=np.int64), np.zeros(min(len(starts), 1), np.int64)
+    if n_words > _MAX_WORDS:  # a long token: word by word would cost tokens x length
+        return _factorize_by_bytes(data, starts, ends)
     words = [_token_words(data, starts, lengths, 8 * k) for k in range(n_words)]
     if few:
         found = _peel(words, 8)
@@ -588,13 +615,16 @@ def parse_db(text: str, path: str = "<string>") -> Database:
                     args: tuple[str, ...] = ()
                 elif has_int(inner):
                     args = tuple(_int_or_name(a.strip()) for a in inner.split(","))
+                    if None in args:  # an integer out of range: the grammar path says where
+                        m = None
                 elif " " in inner or "\t" in inner:
                     args = tuple(a.strip() for a in inner.split(","))
                 else:
                     args = tuple(inner.split(","))
-                col = m.start(1) + 1 if sign else m.start(2) + 1
-                append((name, args, truth_of[sign], number, col))
-                continue
+                if m is not None:
+                    col = m.start(1) + 1 if sign else m.start(2) + 1
+                    append((name, args, truth_of[sign], number, col))
+                    continue
             if skip(line):
                 continue
             ctx.line_offset = number - 1

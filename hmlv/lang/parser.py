@@ -21,6 +21,7 @@ from lark import Token, Transformer
 
 from hmlv.errors import MLNSyntaxError, SourceSpan
 from hmlv.lang import ast
+from hmlv.lang.limits import MAX_NESTING, MAX_TYPE_CONSTANTS, finite_weight, integer_text
 
 __all__ = [
     "DeclOrFormula",
@@ -101,6 +102,9 @@ def syntax_error(
         token = exc.token
         if token.type == "$END" or token.line is None:
             return _eof_error(ctx, cls)
+        weak = _named_error(ctx, token.line, token.column, cls)
+        if weak is not None:
+            return weak
         span = ctx.token_span(token)
         if token.type == "_NL":
             span = ctx.span(token.line, token.column)
@@ -109,6 +113,9 @@ def syntax_error(
             hint = " (the connective 'v' needs a blank before it and after it)"
         return cls(f"syntax error: unexpected {token_description(token)}{hint}", span)
     if isinstance(exc, lark.exceptions.UnexpectedCharacters):
+        weak = _named_error(ctx, exc.line, exc.column, cls)
+        if weak is not None:
+            return weak
         line_text = ctx.lines[exc.line - 1 + ctx.line_offset] if ctx.lines else ""
         char = line_text[exc.column - 1] if 0 < exc.column <= len(line_text) else exc.char
         hint = {"|": " (Alchemy writes 'or' as ' v ')", "&": " (Alchemy writes 'and' as '^')"}
@@ -119,6 +126,33 @@ def syntax_error(
     if isinstance(exc, lark.exceptions.UnexpectedEOF):
         return _eof_error(ctx, cls)
     return cls(f"syntax error: {exc}", None)
+
+
+# a number run straight into a letter or a second point: ``1.x``, ``2.5.1``
+_MALFORMED_NUMBER = re.compile(r"(?<![A-Za-z0-9_'\-.])-?[0-9]+\.(?:[0-9]*\.|[0-9]*[A-Za-z_])")
+
+
+def _named_error(ctx: _Context, line: int, column: int, cls: type) -> Exception | None:
+    """A clearer message for two common mistakes, if the error at ``line:column`` is one.
+
+    An unterminated ``/*`` (the lexer stops at its ``/`` or, after a term, at
+    its ``*``: a closed comment would have been skipped) and a malformed
+    number (``1.x``) before the error on its line.
+    """
+    index = line - 1 + ctx.line_offset
+    text = ctx.lines[index] if 0 <= index < len(ctx.lines) else ""
+    at = column - 1
+    for start in (at, at - 1):
+        if 0 <= start and text[start:start + 2] == "/*":
+            return cls("unterminated comment: this '/*' has no closing '*/'",
+                       ctx.span(line, start + 1, start + 3))
+    for match in _MALFORMED_NUMBER.finditer(text, 0, at + 1):
+        end = match.end()
+        while end < len(text) and (text[end].isalnum() or text[end] in "._"):
+            end += 1
+        return cls(f"malformed number '{text[match.start():end]}'",
+                   ctx.span(line, match.start() + 1, end + 1))
+    return None
 
 
 def _eof_error(ctx: _Context, cls: type) -> Exception:
@@ -139,11 +173,66 @@ def _first_span(*items) -> SourceSpan | None:
     return None
 
 
-def _flatten(kind: type, left, right) -> tuple:
-    parts = []
-    for part in (left, right):
-        parts.extend(part.items if isinstance(part, kind) else (part,))
-    return tuple(parts)
+class _Chain:
+    """An ``^`` or ``v`` chain being reduced: items gather in a list (linear time).
+
+    The grammar is left-recursive, so ``A ^ B ^ C ...`` reduces one operand at a
+    time; rebuilding a tuple at each step would be quadratic.  Every callback
+    that takes a sentence passes it through :func:`_done`, which freezes a chain
+    into its :class:`~hmlv.lang.ast.And` / :class:`~hmlv.lang.ast.Or` node.
+    """
+
+    __slots__ = ("kind", "items", "span")
+
+    def __init__(self, kind: type, items: list, span: SourceSpan | None) -> None:
+        self.kind = kind
+        self.items = items
+        self.span = span
+
+
+def _done(item):
+    if isinstance(item, _Chain):
+        return item.kind(tuple(item.items), span=item.span)
+    return item
+
+
+def _chain(kind: type, left, right) -> _Chain:
+    """``left op right`` with both sides' own ``op`` chains or nodes flattened in."""
+    if isinstance(left, _Chain) and left.kind is kind:
+        chain = left
+    else:
+        left = _done(left)
+        chain = _Chain(kind, list(left.items) if isinstance(left, kind) else [left],
+                       _first_span(left, right))
+    right = right if isinstance(right, _Chain) and right.kind is kind else _done(right)
+    if isinstance(right, (_Chain, kind)):
+        chain.items.extend(right.items)
+    else:
+        chain.items.append(right)
+    if chain.span is None:
+        chain.span = _first_span(right)
+    return chain
+
+
+def _nesting_depth(sentence) -> int:
+    """How deeply sentences and terms nest in ``sentence`` (an explicit stack, no recursion)."""
+    deepest = 0
+    stack = [(sentence, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if isinstance(node, (ast.And, ast.Or)):
+            children = node.items
+        elif isinstance(node, (ast.Not, ast.Quantified, ast.Indivisible)):
+            children = (node.body,)
+        elif isinstance(node, (ast.Implies, ast.Equiv, ast.Comparison)):
+            children = (node.left, node.right)
+        elif isinstance(node, (ast.Atom, ast.FunctionTerm)):
+            children = node.args
+        else:
+            continue
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 class _MLNTransformer(Transformer):
@@ -168,7 +257,15 @@ class _MLNTransformer(Transformer):
 
     def number_term(self, children):
         (tok,) = children
-        return ast.Constant(str(int(float(tok))), is_int=True, span=self.ctx.token_span(tok))
+        return ast.Constant(self._integer(tok), is_int=True, span=self.ctx.token_span(tok))
+
+    def _integer(self, tok: Token) -> str:
+        text = integer_text(str(tok))
+        if text is None:
+            raise self.ctx.error(
+                f"integer '{tok}' is out of range (integers are 64-bit)", self.ctx.token_span(tok)
+            )
+        return text
 
     def plus_term(self, children):
         plus, tok = children
@@ -230,14 +327,18 @@ class _MLNTransformer(Transformer):
         return ast.Comparison("=", left, right, span=_first_span(left, right))
 
     # -- connectives
-    def _check(self, *items) -> None:
+    def _check(self, *items) -> list:
+        """The sentences ``items`` with chains frozen; ``name!`` arguments refused."""
+        out = []
         for item in items:
             if isinstance(item, _PendingAtom):
                 self._no_unique(item.atom.args)
+            out.append(_done(item))
+        return out
 
     def not_op(self, children):
         bang, body = children
-        self._check(body)
+        (body,) = self._check(body)
         span = self.ctx.token_span(bang)
         if isinstance(body, ast.Atom) and body.star:
             raise self.ctx.error("'!' and '*' cannot both be applied to an atom", span)
@@ -245,27 +346,31 @@ class _MLNTransformer(Transformer):
 
     def and_op(self, children):
         left, _op, right = children
-        self._check(left, right)
-        return ast.And(_flatten(ast.And, left, right), span=_first_span(left, right))
+        for item in (left, right):
+            if isinstance(item, _PendingAtom):
+                self._no_unique(item.atom.args)
+        return _chain(ast.And, left, right)
 
     def or_op(self, children):
         left, _op, right = children
-        self._check(left, right)
-        return ast.Or(_flatten(ast.Or, left, right), span=_first_span(left, right))
+        for item in (left, right):
+            if isinstance(item, _PendingAtom):
+                self._no_unique(item.atom.args)
+        return _chain(ast.Or, left, right)
 
     def implies_op(self, children):
         left, _op, right = children
-        self._check(left, right)
+        left, right = self._check(left, right)
         return ast.Implies(left, right, span=_first_span(left, right))
 
     def equiv_op(self, children):
         left, _op, right = children
-        self._check(left, right)
+        left, right = self._check(left, right)
         return ast.Equiv(left, right, span=_first_span(left, right))
 
     def quantified(self, children):
         quant, *names, body = children
-        self._check(body)
+        (body,) = self._check(body)
         for name in names:
             if not (name[0].islower() or name[0] in "_-"):
                 raise self.ctx.error(
@@ -279,7 +384,7 @@ class _MLNTransformer(Transformer):
 
     def indivisible(self, children):
         bracket, body = children
-        self._check(body)
+        (body,) = self._check(body)
         return ast.Indivisible(body, span=self.ctx.token_span(bracket))
 
     # -- statements
@@ -311,10 +416,15 @@ class _MLNTransformer(Transformer):
                     "an integer range must be written {first, ..., last}",
                     self.ctx.token_span(items[0]),
                 )
-            first, last = int(float(items[0])), int(float(items[2]))
+            first, last = int(self._integer(items[0])), int(self._integer(items[2]))
             if first > last:
                 raise self.ctx.error(
                     f"empty integer range {{{first}, ..., {last}}}", self.ctx.token_span(items[0])
+                )
+            if last - first + 1 > MAX_TYPE_CONSTANTS:
+                raise self.ctx.error(
+                    f"integer range {{{first}, ..., {last}}} has {last - first + 1} constants; "
+                    f"at most {MAX_TYPE_CONSTANTS} are allowed", self.ctx.token_span(items[0])
                 )
             constants = tuple(ast.Constant(str(i), is_int=True) for i in range(first, last + 1))
             return ast.TypeDecl(head.name, constants, (first, last), span=span)
@@ -327,7 +437,7 @@ class _MLNTransformer(Transformer):
         for tok in items:
             tspan = self.ctx.token_span(tok)
             if tok.type == "NUMBER":
-                constants.append(ast.Constant(str(int(float(tok))), is_int=True, span=tspan))
+                constants.append(ast.Constant(self._integer(tok), is_int=True, span=tspan))
             elif tok.type == "STRING":
                 constants.append(ast.Constant(str(tok), span=tspan))
             else:
@@ -347,17 +457,32 @@ class _MLNTransformer(Transformer):
 
     def weight(self, children):
         (tok,) = children
-        return (float(tok), str(tok), False, self.ctx.token_span(tok))
+        return (self._weight(tok), str(tok), False, self.ctx.token_span(tok))
 
     def static_weight(self, children):
         tok, _period = children
-        return (float(tok), str(tok), True, self.ctx.token_span(tok))
+        return (self._weight(tok), str(tok), True, self.ctx.token_span(tok))
+
+    def _weight(self, tok: Token) -> float:
+        value = finite_weight(str(tok))
+        if value is None:
+            raise self.ctx.error(
+                f"weight '{tok}' is out of range (a weight must be a finite number)",
+                self.ctx.token_span(tok),
+            )
+        return value
 
     def formula(self, children):
         weight = None
         if isinstance(children[0], tuple):
             weight, *children = children
-        sentence = children[0]
+        sentence = _done(children[0])
+        if _nesting_depth(sentence) > MAX_NESTING:
+            raise self.ctx.error(
+                f"this formula nests more than {MAX_NESTING} levels deep (connectives, "
+                "quantifiers and function terms); split it into smaller formulas",
+                weight[3] if weight is not None else _first_span(sentence),
+            )
         period = children[1] if len(children) > 1 else None
         if weight is not None and period is not None:
             raise self.ctx.error(
@@ -426,7 +551,12 @@ def _unquote(text: str) -> str:
 
 
 def normalize_newlines(text: str) -> str:
-    """Alchemy counts a carriage return as a newline; lark counts ``\\n`` only."""
+    """Alchemy counts a carriage return as a newline; lark counts ``\\n`` only.
+
+    A UTF-8 byte-order mark at the start of the text is dropped.
+    """
+    if text.startswith("\ufeff"):
+        text = text[1:]
     return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
