@@ -14,15 +14,36 @@ import functools
 import os
 import sys
 
-import click
+try:  # Ctrl-C while the command line itself loads: no traceback
+    import click
 
-from hmlv.errors import HmlvError
+    from hmlv.errors import HmlvError
+except KeyboardInterrupt:  # pragma: no cover - timing-dependent
+    sys.stderr.write("interrupted\n")
+    raise SystemExit(130) from None
 
 __all__ = ["main"]
 
+#: exit status of a run stopped by Ctrl-C (128 + SIGINT)
+INTERRUPTED = 130
+
+
+def _os_error_text(error: OSError) -> str:
+    """``path: error: reason`` for a failed read or write outside the library's own checks."""
+    reason = error.strerror or str(error)
+    if error.filename is not None:
+        return f"{error.filename}: error: {reason}"
+    return f"error: {reason}"
+
 
 def handle_errors(func):
-    """Run a command body; report HmlvError as ``file:line:col: error: ...`` and exit."""
+    """Run a command body; report HmlvError as ``file:line:col: error: ...`` and exit.
+
+    An :class:`OSError` (a file that cannot be read or written) is reported with
+    its path and exit status 2; Ctrl-C prints ``interrupted`` and exits with 130;
+    running out of memory or of recursion depth is exit status 2 with a message
+    naming the limit to raise.  ``HMLV_DEBUG=1`` shows the traceback instead.
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
@@ -33,14 +54,41 @@ def handle_errors(func):
                 raise
             click.echo(str(error), err=True)
             sys.exit(error.exit_status)
+        except OSError as error:
+            if os.environ.get("HMLV_DEBUG"):
+                raise
+            click.echo(_os_error_text(error), err=True)
+            sys.exit(2)
+        except MemoryError:
+            if os.environ.get("HMLV_DEBUG"):
+                raise
+            click.echo("error: out of memory (the problem is larger than this machine allows; "
+                       "see -memLimit)", err=True)
+            sys.exit(2)
+        except RecursionError:
+            if os.environ.get("HMLV_DEBUG"):
+                raise
+            click.echo("error: the input nests too deeply to process", err=True)
+            sys.exit(2)
         except KeyboardInterrupt:
             click.echo("interrupted", err=True)
-            sys.exit(130)
+            sys.exit(INTERRUPTED)
 
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Main(click.Group):
+    """The ``hmlv`` group: Ctrl-C while a command line is parsed or dispatched is reported too."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            sys.exit(INTERRUPTED)
+
+
+@click.group(cls=_Main, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="hmlv")
 def main() -> None:
     """hmlv: Markov logic (Alchemy-compatible) and hierarchical MLN vision."""

@@ -32,6 +32,7 @@ __all__ = [
     "ConfigError",
     "GroundingError",
     "MemoryLimitError",
+    "FormulaSizeError",
     "InferenceError",
     "LearningError",
     "VisionError",
@@ -176,6 +177,12 @@ class GroundingError(HmlvError):
 
 class MemoryLimitError(GroundingError):
     """The estimated grounding exceeds the memory limit.  Exit status 2."""
+
+    exit_status = 2
+
+
+class FormulaSizeError(GroundingError, InputError):
+    """A formula whose clauses would be too many to build.  Exit status 2."""
 
     exit_status = 2
 

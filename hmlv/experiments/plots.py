@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+from hmlv._io import atomic_output
 
 __all__ = ["new_figure", "line_plot", "bar_plot", "save_figure"]
 
@@ -57,14 +58,6 @@ def save_figure(figure, path: str | os.PathLike) -> Path:
     """Save ``figure`` as PNG through a temporary file, then rename."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix=".png")
-    os.close(fd)
-    try:
-        figure.savefig(tmp, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_output(target, "wb", what="figure") as handle:
+        figure.savefig(handle, format="png")
     return target

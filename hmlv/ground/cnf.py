@@ -22,7 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from hmlv.errors import GroundingError, SourceSpan
+from hmlv.errors import FormulaSizeError, GroundingError, SourceSpan
 from hmlv.ground.model import BUILTIN_PREDICATES, Const, Literal, Var
 
 __all__ = [
@@ -36,12 +36,16 @@ __all__ = [
     "split_weight",
     "canonical_clause",
     "formula_clauses",
+    "cnf_size",
+    "check_cnf_size",
 ]
 
 #: stored weight of a hard clause (Alchemy HARD_WEIGHT, quirk U3)
 HARD_WEIGHT = 10.0
 #: refuse CNFs larger than this many clauses (per formula copy)
-MAX_CLAUSES = 1_000_000
+MAX_CLAUSES = 100_000
+#: refuse formulas whose negation normal form would have more nodes than this
+MAX_NNF_NODES = 4_000_000
 _BUILTIN_ORDER = {name: i for i, name in enumerate(("=", ">", "<", ">=", "<=", "substr"))}
 
 
@@ -65,6 +69,72 @@ def to_nnf(t, negate: bool = False):
         out_kind = kind if not negate else ("forall" if kind == "exist" else "exist")
         return (out_kind, t[1], to_nnf(t[2], negate))
     raise TypeError(kind)  # pragma: no cover
+
+
+def cnf_size(t, var_types: dict[str, str], constants_of) -> tuple[int, int, int]:
+    """Sizes of a formula's conversion, counted without converting it.
+
+    Returns ``(clauses, negated_clauses, nnf_nodes)``: how many clauses
+    :func:`distribute` makes of ``t`` and of ``!t`` after :func:`to_nnf` and
+    :func:`expand_quantifiers`, and how many nodes the negation normal form
+    (with ``EXIST`` expanded) has.  ``<=>`` doubles its operands, so a chain of
+    them is exponential: this count is what refuses it before any work.
+    Counts are capped a little past the limits (they only need to say "too big").
+    """
+    cap = 4 * max(MAX_CLAUSES, MAX_NNF_NODES)
+    kind = t[0]
+    if kind == "lit":
+        return 1, 1, 1
+    if kind == "not":
+        pos, neg, nodes = cnf_size(t[1], var_types, constants_of)
+        return neg, pos, nodes
+    if kind in ("and", "or"):
+        parts = [cnf_size(c, var_types, constants_of) for c in t[1]]
+        total = min(cap, sum(p[0] for p in parts) if kind == "and" else sum(p[1] for p in parts))
+        product = 1
+        for p in parts:
+            product = min(cap, product * (p[1] if kind == "and" else p[0]))
+        nodes = min(cap, 1 + sum(p[2] for p in parts))
+        return (total, product, nodes) if kind == "and" else (product, total, nodes)
+    if kind in ("imp", "eqv"):
+        pa, na, sa = cnf_size(t[1], var_types, constants_of)
+        pb, nb, sb = cnf_size(t[2], var_types, constants_of)
+        if kind == "imp":  # B v !A, and its negation A ^ !B
+            return min(cap, pb * na), min(cap, nb + pa), min(cap, sa + sb + 1)
+        # (A v !B) ^ (!A v B), and its negation (!A ^ B) v (A ^ !B)
+        return (min(cap, pa * nb + na * pb), min(cap, (na + pb) * (pa + nb)),
+                min(cap, 2 * (sa + sb) + 3))
+    pos, neg, nodes = cnf_size(t[2], var_types, constants_of)
+    count = 1
+    for name in t[1]:
+        count = min(cap, count * max(1, len(constants_of(var_types[name]))))
+    if kind == "exist":  # a disjunction of ``count`` copies; negated, a FORALL
+        return min(cap, pos ** min(count, 64)), neg, min(cap, count * nodes + 1)
+    return pos, min(cap, neg ** min(count, 64)), min(cap, count * nodes + 1)
+
+
+def check_cnf_size(t, var_types: dict[str, str], constants_of,
+                   span: SourceSpan | None) -> None:
+    """Refuse a formula whose conversion to clauses would be too large (before converting).
+
+    Raises
+    ------
+    FormulaSizeError
+        The CNF would have more than :data:`MAX_CLAUSES` clauses, or its
+        negation normal form more than :data:`MAX_NNF_NODES` nodes.
+    """
+    clauses, _, nodes = cnf_size(t, var_types, constants_of)
+    if clauses > MAX_CLAUSES:
+        cap = 4 * max(MAX_CLAUSES, MAX_NNF_NODES)
+        shown = f"{clauses}" if clauses < cap else f"more than {cap}"
+        raise FormulaSizeError(
+            f"the CNF of this formula would have {shown} clauses "
+            f"(at most {MAX_CLAUSES} are allowed); split the formula or avoid chains of '<=>'",
+            span)
+    if nodes > MAX_NNF_NODES:
+        raise FormulaSizeError(
+            f"this formula expands to more than {MAX_NNF_NODES} nodes (at most that many "
+            "are allowed); split the formula or avoid chains of '<=>'", span)
 
 
 def has_exist(t) -> bool:
@@ -129,7 +199,7 @@ def expand_quantifiers(t, var_types: dict[str, str], constants_of, span: SourceS
             f"type '{empty}' has no constant; a type must have at least one constant", span
         )
     if count > MAX_CLAUSES:
-        raise GroundingError(f"existential expansion of {count} disjuncts is too large", span)
+        raise FormulaSizeError(f"existential expansion of {count} disjuncts is too large", span)
     return (
         "or",
         [
@@ -218,6 +288,10 @@ def _by_name(_type_name: str, name: str) -> str:
     return name
 
 
+#: tied groups up to this size are ordered greedily (quadratic), larger ones by one sort
+_GREEDY_MAX = 64
+
+
 def canonical_clause(
     lits: list[tuple], pred_id, const_key=_by_name
 ) -> tuple[list[tuple], dict[str, int]]:
@@ -231,7 +305,10 @@ def canonical_clause(
     """
     ordered = sorted(lits, key=lambda lit: (pred_id(lit[1]), not lit[2]))
     groups = [list(g) for _, g in itertools.groupby(ordered, key=lambda l: (pred_id(l[1]), l[2]))]
-    combos = math.prod(math.factorial(len(g)) for g in groups)
+    combos = 1
+    for group in groups:  # stop counting once past the exhaustive search's 120 orders
+        if combos <= 120:
+            combos *= math.factorial(min(len(group), 6))
     if combos <= 120:
         best = None
         for perm in itertools.product(*(itertools.permutations(g) for g in groups)):
@@ -244,6 +321,13 @@ def canonical_clause(
         names: dict[str, int] = {}
         result = []
         for group in groups:
+            if len(group) > _GREEDY_MAX:  # one sort under the numbering so far (n log n)
+                group = sorted(group, key=lambda lit: tuple(
+                    _arg_key(a, t, names, const_key) for a, t in zip(lit[3], lit[4], strict=False)
+                ))
+                _rename(group, names, const_key)
+                result.extend(group)
+                continue
             remaining = list(group)
             while remaining:
                 pick = min(
@@ -280,6 +364,7 @@ def formula_clauses(
     ``const_index(type, name)`` gives a constant's index in its type;
     ``pred_id(name)`` orders predicates (declaration order, built-ins last).
     """
+    check_cnf_size(tree, var_types, constants_of, span)
     nnf = to_nnf(tree)
     expanded = expand_quantifiers(nnf, var_types, constants_of, span)
     cnf = distribute(expanded, span)

@@ -517,7 +517,6 @@ def compile_model(
                     if sentence is formula.sentence
                     else type_formula(dataclasses.replace(formula, sentence=sentence), prep.sig)
                 )
-                exist = has_exist(to_nnf(copy_typed.tree))
                 clauses = formula_clauses(
                     copy_typed.tree,
                     copy_typed.var_types,
@@ -529,6 +528,7 @@ def compile_model(
                     pred_id=pred_id,
                     span=formula.span,
                 )
+                exist = has_exist(to_nnf(copy_typed.tree))
                 text = _formula_text(sentence, formula.hard)
                 produced.append((text, plus, exist, clauses))
             if not typed.plus_vars and not any(item[2] for item in produced):

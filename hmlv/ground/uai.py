@@ -69,21 +69,6 @@ def uai_lines(network: GroundNetwork) -> list[str]:
 
 def write_uai(network: GroundNetwork, path: str | Path) -> None:
     """Write ``network`` to ``path`` in UAI MARKOV format (temp file, then rename)."""
-    import os
-    import tempfile
+    from hmlv._io import write_lines
 
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                               dir=target.parent if str(target.parent) else ".")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write("\n".join(uai_lines(network)))
-            handle.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_lines(path, uai_lines(network), what="UAI file")

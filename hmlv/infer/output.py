@@ -21,14 +21,12 @@ Numbers use C++'s default stream format: ``%g`` with 6 significant digits.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
-from hmlv.errors import InputError
+from hmlv._io import write_lines
 from hmlv.ground.network import GroundNetwork
 
 __all__ = ["format_number", "smooth", "atom_names", "formula_text", "marginal_lines",
@@ -171,24 +169,5 @@ def map_all_lines(network: GroundNetwork, query_state: np.ndarray) -> list[str]:
 
 
 def write_atomically(path: str | Path, lines: Iterable[str]) -> None:
-    """Write ``lines`` to ``path`` through a temporary file and a rename (never half-written)."""
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    except OSError as error:
-        raise InputError(f"cannot write result file '{path}': {error.strerror}") from None
-    try:
-        lines = list(lines)
-        with os.fdopen(fd, "w") as handle:
-            if lines:
-                handle.write("\n".join(lines))
-                handle.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write ``lines`` to ``path`` through :mod:`hmlv._io` (never half-written)."""
+    write_lines(path, lines, what="result file")

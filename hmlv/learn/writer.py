@@ -14,12 +14,10 @@ two blanks.  The file is written to a temporary file and renamed.
 from __future__ import annotations
 
 import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-from hmlv.errors import ConfigError
+from hmlv._io import write_text
 from hmlv.ground.model import BUILTIN_PREDICATES, Clause, CompiledModel, Const, Literal, Var
 from hmlv.learn.result import LearnResult
 
@@ -129,17 +127,4 @@ def write_learned_mln(path: str | os.PathLike, model: CompiledModel | LearnResul
     if result is None:
         raise TypeError("write_learned_mln needs a LearnResult")
     text = render_learned_mln(model, np.asarray(result.clause_weights[0]))
-    target = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                   dir=str(target.parent.resolve()))
-    except OSError as error:
-        raise ConfigError(f"cannot write the output file '{path}': {error.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_text(path, text, what="output file")

@@ -20,7 +20,6 @@ import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from hmlv._io import atomic_output
 from hmlv.errors import InputError
 from hmlv.vision.geometry import Corner, Geometry, Line, Sector, Texture
 from hmlv.vision.routines.tolerances import Tolerances
@@ -199,31 +199,13 @@ class Layer0:
                 f"the evidence file '{db}' should not end in .json (the sidecar's name)"
             )
         json_text = json.dumps(self.to_json(), indent=1) + "\n"
+        db_text = self.to_db()
         # both files go to temporary names first, and are renamed only when both are written
-        tmp_side = _write_temp(side, json_text)
-        try:
-            tmp_db = _write_temp(db, self.to_db())
-        except BaseException:
-            os.unlink(tmp_side)
-            raise
-        os.replace(tmp_side, side)
-        os.replace(tmp_db, db)
+        with atomic_output(side, what="sidecar file") as side_handle, \
+                atomic_output(db, what="evidence file") as db_handle:
+            side_handle.write(json_text)
+            db_handle.write(db_text)
         return db, side
-
-
-def _write_temp(path: Path, text: str) -> str:
-    """Write ``text`` to a temporary file beside ``path``; return the temporary name."""
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"cannot write '{path}': folder '{folder}' does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return tmp
 
 
 def read_layer0(path: str | os.PathLike) -> Layer0:
