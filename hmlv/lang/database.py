@@ -231,10 +231,11 @@ def _columns_of_atoms(atoms: tuple[tuple, ...]) -> AtomColumns | None:
 _NAME = r"[A-Za-z_\-][A-Za-z0-9_'\-]*"
 _CONST = r"(?:[A-Z][A-Za-z0-9_'\-]*|-?[0-9]+)"
 # a whole evidence line of the common form: [!|?]Name[(Const, ..)] [// comment]
+# (possessive blanks and no two blank runs side by side: a failing match costs linear time)
 _FAST_LINE = re.compile(
-    r"[ \t]*([!?]?)[ \t]*(" + _NAME + r")[ \t]*"
-    r"(?:\(([ \t]*" + _CONST + r"[ \t]*(?:,[ \t]*" + _CONST + r"[ \t]*)*)\))?"
-    r"[ \t]*(?://.*)?"
+    r"[ \t]*+(?:([!?])[ \t]*+)?(" + _NAME + r")[ \t]*+"
+    r"(?:\(([ \t]*+" + _CONST + r"[ \t]*+(?:,[ \t]*+" + _CONST + r"[ \t]*+)*+)\)[ \t]*+)?"
+    r"(?://.*)?"
 )
 # the strictest common form, one atom per line, nothing else: matched over a whole file at once
 _NAMES_ONLY = r"[A-Z][A-Za-z0-9_'\-]*"
@@ -611,6 +612,7 @@ def parse_db(text: str, path: str = "<string>") -> Database:
             m = fast(line)
             if m is not None:
                 sign, name, inner = m.groups()
+                sign = sign or ""
                 if inner is None:
                     args: tuple[str, ...] = ()
                 elif has_int(inner):

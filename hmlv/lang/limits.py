@@ -27,7 +27,7 @@ __all__ = [
 #: deepest nesting of connectives, quantifiers and function terms in one formula
 MAX_NESTING = 100
 #: most constants an integer range may declare
-MAX_TYPE_CONSTANTS = 1_000_000
+MAX_TYPE_CONSTANTS = 100_000
 #: integer constants lie in [-INT_LIMIT, INT_LIMIT - 1]
 INT_LIMIT = 2**63
 

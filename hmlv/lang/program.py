@@ -86,8 +86,11 @@ def _resolve(include: ast.Include, including: Path | None, search_dirs) -> Path:
         candidates.append(including.parent / include.path)
     candidates.extend(Path(d) / include.path for d in search_dirs)
     for candidate in candidates:
-        if candidate.is_file():
-            return candidate
+        try:
+            if candidate.is_file():
+                return candidate
+        except OSError:  # a name too long for the file system, say: not found either
+            continue
     raise IncludeError(f'failed to open file "{include.path}"', include.span)
 
 
