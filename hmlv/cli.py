@@ -148,6 +148,8 @@ def infer_command(ctx):
 
     Every Alchemy flag of spec e.2 is accepted by its exact name.  Also: --damping X
     (BP), --no-prune (keep the whole network), --quiet (no progress bar).
+    -memLimit KB: refuse, before grounding it, a network predicted to need more
+    memory than this (default 4 GiB).
     """
     from hmlv.infer.api import run_infer_command
     from hmlv.infer.options import parse_alchemy_args

@@ -128,7 +128,9 @@ def ground_clause(model: CompiledModel, world: World, clause: Clause, guard: Mem
 
         def check(total: int) -> None:
             guard.check(total, n_cols, formula=formula_text, span=formula_span,
-                        estimate=float(total) * float(np.prod(rest)) if rest else None)
+                        estimate=float(total) * float(np.prod(rest)) if rest else None,
+                        literals=len(literals))
+            guard.step(total, n_cols)
         return check
 
     def apply_filters():

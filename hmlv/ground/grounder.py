@@ -302,6 +302,7 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         if not keep.all():
             codes, mask, lengths = codes[keep], mask[keep], lengths[keep]
         flat = codes.ravel() if mask.all() else codes[mask]
+        guard.keep(len(flat))
         weights = np.full(len(codes), clause.weight, dtype=np.float64)
         if not clause.hard:
             # soft negative unit clause -> positive literal, negated weight
@@ -449,6 +450,11 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         "ground_clauses_before_merge": int(n_raw),
         "hard_clauses_violated_by_evidence": int(hard_violated),
         "seconds": time.perf_counter() - t0,
+        # the memory guard's prediction of the run's peak, and its parts
+        "memory_estimate": int(guard.estimate),
+        "memory_resident": int(guard.resident),
+        "memory_literals": int(guard.literals),
+        "memory_largest_step": int(guard.largest_step),
     }
     return GroundNetwork(
         model=model, atoms=atoms, var_atom=var_atom.astype(np.int64, copy=False),

@@ -127,4 +127,4 @@ def write_learned_mln(path: str | os.PathLike, model: CompiledModel | LearnResul
     if result is None:
         raise TypeError("write_learned_mln needs a LearnResult")
     text = render_learned_mln(model, np.asarray(result.clause_weights[0]))
-    write_text(path, text, what="output file")
+    write_text(path, text, what="the output file")
