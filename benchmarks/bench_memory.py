@@ -4,9 +4,9 @@ Runs each problem in its own process under ``/usr/bin/time -v`` and prints the
 guard's predicted peak (``network.stats['memory_estimate']``, with its parts:
 resident memory when grounding started, ground literals kept, largest join in
 cells), the measured maximum resident set size, and their ratio.  Problems:
-smokers-N and layer1-N from ``../shared/bench/problems`` (when present), a
-layer of the thesis hierarchy (the bundled synthetic model's layer 1 on the
-evidence of a rendered square), and the transitive closure
+smokers-N and layer1-N from ``../shared/bench/problems`` (when present), the
+layers of the thesis hierarchy in ``db/synthetic-two-squares`` (as ``hmlv
+detect --keep-layers`` wrote them), and the transitive closure
 ``R(a,b) ^ R(b,c) => R(a,c)`` over N constants.
 
 Usage::
@@ -58,29 +58,24 @@ def closure_problem(folder: Path, n: int) -> list[str]:
     return ["-i", str(mln), "-e", str(db), "-q", "R"]
 
 
-def layer_problem(folder: Path) -> list[str] | None:
-    """A layer of the thesis hierarchy: the synthetic model's first layer on a rendered square."""
-    try:
-        import numpy as np
-
-        from hmlv.hierarchy.layermodel import load_model
-        from hmlv.vision.api import extract
-        from hmlv.vision.datasets import synth
-    except ImportError:  # pragma: no cover
-        return None
-    rng = np.random.default_rng(1)
-    spec = synth.SyntheticSpec(size=(640, 480), n_objects=2, classes=("square", "triangle"),
-                               rotations=(0.0,), noise="none", wobble=0.0, gap_rate=0.0)
-    synth.generate_synthetic_set(folder / "img", 1, rng, spec)
-    image = sorted((folder / "img").glob("*.png"))[0]
-    db, _ = extract(str(image)).write(folder / "layer0.db")
-    model = load_model("synthetic")
-    layer = model.manifest.layers[0] if hasattr(model.manifest, "layers") else None
-    mln = getattr(layer, "mln", None) or getattr(layer, "path", None)
-    if mln is None:
-        return None
-    query = ",".join(getattr(layer, "queries", ()) or getattr(layer, "query", ()))
-    return ["-i", str(model.root / mln), "-e", str(db), "-q", query]
+def layer_problems() -> list[tuple[str, list[str]]]:
+    """Layers of the thesis hierarchy as ``hmlv detect --keep-layers`` wrote them (db/)."""
+    root = Path(__file__).resolve().parents[1] / "db" / "synthetic-two-squares"
+    cases = []
+    for cmd in sorted(root.glob("layer*.cmd")):
+        words = cmd.read_text().split()[2:]  # drop "hmlv infer"
+        flags = []
+        skip = False
+        for i, word in enumerate(words):
+            if skip:
+                skip = False
+                continue
+            if word in ("-r", "-bp", "-ms"):
+                skip = word == "-r"
+                continue
+            flags.append(str(root / word) if i and words[i - 1] in ("-i", "-e") else word)
+        cases.append((f"thesis-{cmd.stem}", flags))
+    return cases
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -108,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                 cases.append((f"layer1-{n}", ["-i", str(mln), "-e",
                                               str(problems / "layer1" / f"layer1-{n}.db"),
                                               "-q", "lstructure"]))
+        cases.extend(layer_problems())
         for n in filter(None, args.closure.split(",")):
             cases.append((f"closure-{n}", closure_problem(folder, int(n))))
         print(f"{'problem':<16} {'method':<6} {'estimate MB':>11} {'peak MB':>8} "
