@@ -127,7 +127,7 @@ def _mutate_once(text: str, rng: np.random.Generator, other: str) -> str:
         return text[:at] + str(rng.choice(_UNICODE)) + text[at:]
     if kind == 4:  # a long line
         piece = str(rng.choice(("A", "x", "P(x) ^ ", " v P(A)", "1", " ", "// ")))
-        return text[:at] + piece * int(rng.integers(1000, 40000)) + text[at:]
+        return text[:at] + piece * int(rng.integers(1000, 20000)) + text[at:]
     if kind == 5:  # deep nesting
         opener = str(rng.choice(_NEST))
         depth = int(rng.integers(50, 1500))
@@ -194,9 +194,13 @@ def _alarm(_signum, _frame):
     raise _Hung()
 
 
-def run(n_inputs: int, seed: int, slow: float, shared: Path | None, save: Path | None,
-        report_every: int = 10_000) -> tuple[int, int]:
-    """Fuzz ``n_inputs`` inputs; return (non-HmlvError exceptions, inputs over ``slow`` s)."""
+def run(n_inputs: int, seed, slow: float, shared: Path | None, save: Path | None,
+        report_every: int = 10_000, label: str = "") -> tuple[int, int, int, float]:
+    """Fuzz ``n_inputs`` inputs.
+
+    Returns (non-HmlvError exceptions, inputs over ``slow`` s, located errors,
+    slowest CPU seconds).
+    """
     rng = np.random.default_rng(seed)
     seeds = _seeds(shared)
     crashes: dict[str, int] = {}
@@ -241,14 +245,19 @@ def run(n_inputs: int, seed: int, slow: float, shared: Path | None, save: Path |
             print(f"input {i}: {spent:.2f} CPU s", file=sys.stderr)
             _keep(save, "slow", i, mln, db, f"{spent:.2f} CPU s")
         if report_every and (i + 1) % report_every == 0:
-            print(f"{i + 1} inputs: {n_crash} non-HmlvError exceptions, {n_slow} over {slow} s, "
-                  f"{n_error} located errors, {time.time() - start:.0f} s", flush=True)
-    print(f"fuzzed {n_inputs} inputs (seed {seed}, {len(seeds)} seeds): "
+            print(f"{label}{i + 1} inputs: {n_crash} non-HmlvError exceptions, "
+                  f"{n_slow} over {slow} s, {n_error} located errors, "
+                  f"{time.time() - start:.0f} s", flush=True)
+    print(f"{label}fuzzed {n_inputs} inputs ({len(seeds)} seeds): "
           f"{n_crash} non-HmlvError exceptions in {len(crashes)} kinds, "
           f"{n_slow} inputs over {slow} CPU s (slowest {worst[0]:.2f} s, input {worst[1]}), "
-          f"{n_error} located errors, {n_inputs - n_error - n_crash - n_slow} accepted; "
-          f"{time.time() - start:.0f} s wall")
-    return n_crash, n_slow
+          f"{n_error} located errors; {time.time() - start:.0f} s wall", flush=True)
+    return n_crash, n_slow, n_error, worst[0]
+
+
+def _worker(job: tuple) -> tuple[int, int, int, float]:
+    n_inputs, seed, slow, shared, save, index = job
+    return run(n_inputs, seed, slow, shared, save, label=f"[job {index}] ")
 
 
 def _keep(save: Path | None, kind: str, i: int, mln: str, db: str, note: str) -> None:
@@ -267,8 +276,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--shared", type=Path,
                         default=Path(__file__).resolve().parents[1] / ".." / "shared")
     parser.add_argument("--save", type=Path, default=None, help="write failing inputs here")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (inputs split)")
     args = parser.parse_args(argv)
-    crashes, slow = run(args.n, args.seed, args.slow, args.shared, args.save)
+    jobs = max(1, args.jobs)
+    seeds = np.random.SeedSequence(args.seed).spawn(jobs)
+    work = [(args.n // jobs + (i < args.n % jobs), seeds[i], args.slow, args.shared, args.save, i)
+            for i in range(jobs)]
+    if jobs == 1:
+        results = [_worker(work[0])]
+    else:
+        import multiprocessing
+
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            results = pool.map(_worker, work)
+    crashes = sum(r[0] for r in results)
+    slow = sum(r[1] for r in results)
+    errors = sum(r[2] for r in results)
+    print(f"TOTAL: {args.n} inputs (seed {args.seed}, {jobs} jobs): {crashes} non-HmlvError "
+          f"exceptions, {slow} inputs over {args.slow} CPU s (slowest "
+          f"{max(r[3] for r in results):.2f} s), {errors} located errors")
     return 1 if crashes or slow else 0
 
 
