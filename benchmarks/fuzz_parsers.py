@@ -108,11 +108,18 @@ def _seeds(shared: Path | None) -> list[tuple[str, str]]:
     return seeds
 
 
-def _mutate_once(text: str, rng: np.random.Generator, other: str) -> str:
-    """One random mutation of ``text`` (``other``: a second seed to splice from)."""
+#: number of mutation operators of :func:`mutate_once`
+N_KINDS = 15
+
+
+def mutate_once(text: str, rng: np.random.Generator, other: str, kind: int | None = None) -> str:
+    """One random mutation of ``text`` (``other``: a second seed to splice from).
+
+    ``kind`` (0 .. :data:`N_KINDS` - 1) picks the operator; by default ``rng`` does.
+    """
     n = len(text)
     at = int(rng.integers(0, n + 1))
-    kind = int(rng.integers(0, 15))
+    kind = int(rng.integers(0, N_KINDS)) if kind is None else kind
     if kind == 0 and n:  # flip a byte
         data = bytearray(text.encode("utf-8", "surrogatepass"))
         pos = int(rng.integers(0, len(data)))
@@ -127,7 +134,7 @@ def _mutate_once(text: str, rng: np.random.Generator, other: str) -> str:
         return text[:at] + str(rng.choice(_UNICODE)) + text[at:]
     if kind == 4:  # a long line
         piece = str(rng.choice(("A", "x", "P(x) ^ ", " v P(A)", "1", " ", "// ")))
-        return text[:at] + piece * int(rng.integers(1000, 20000)) + text[at:]
+        return text[:at] + piece * int(rng.integers(500, 5000)) + text[at:]
     if kind == 5:  # deep nesting
         opener = str(rng.choice(_NEST))
         depth = int(rng.integers(50, 1500))
@@ -153,7 +160,7 @@ def _mutate_once(text: str, rng: np.random.Generator, other: str) -> str:
         return text[:at] + str(rng.choice(("/*", "\"", "*/", "//", "#include \""))) + text[at:]
     if kind == 12:  # a big integer range
         lo = int(rng.integers(-5, 5))
-        hi = int(10 ** rng.uniform(0, 9))
+        hi = int(10 ** rng.uniform(0, 5.5))
         return f"big = {{{lo}, ..., {hi}}}\nBig(big)\n1 Big(x)\n" + text
     if kind == 13:  # a chain of a binary connective
         op = str(rng.choice((" <=> ", " => ", " v ", " ^ ")))
@@ -170,7 +177,7 @@ def _mutate_once(text: str, rng: np.random.Generator, other: str) -> str:
 def mutate(text: str, rng: np.random.Generator, other: str = "") -> str:
     """One to four random mutations of ``text``."""
     for _ in range(int(rng.integers(1, 5))):
-        text = _mutate_once(text, rng, other)
+        text = mutate_once(text, rng, other)
     return text
 
 

@@ -71,46 +71,55 @@ def to_nnf(t, negate: bool = False):
     raise TypeError(kind)  # pragma: no cover
 
 
-def cnf_size(t, var_types: dict[str, str], constants_of) -> tuple[int, int, int]:
+def cnf_size(t, var_types: dict[str, str], constants_of) -> tuple[int, int, int, int]:
     """Sizes of a formula's conversion, counted without converting it.
 
-    Returns ``(clauses, negated_clauses, nnf_nodes)``: how many clauses
-    :func:`distribute` makes of ``t`` and of ``!t`` after :func:`to_nnf` and
-    :func:`expand_quantifiers`, and how many nodes the negation normal form
-    (with ``EXIST`` expanded) has.  ``<=>`` doubles its operands, so a chain of
-    them is exponential: this count is what refuses it before any work.
-    Counts are capped a little past the limits (they only need to say "too big").
+    Returns ``(clauses, negated_clauses, nodes, negated_nodes)``: how many
+    clauses :func:`distribute` makes of ``t`` and of ``!t`` after
+    :func:`to_nnf` and :func:`expand_quantifiers`, and how many nodes those
+    negation normal forms (with ``EXIST`` expanded) have.  ``<=>`` doubles its
+    operands, so a chain of them is exponential: this count is what refuses it
+    before any work.  Counts are capped a little past the limits (they only need
+    to say "too big").
     """
     cap = 4 * max(MAX_CLAUSES, MAX_NNF_NODES)
     kind = t[0]
     if kind == "lit":
-        return 1, 1, 1
+        return 1, 1, 1, 1
     if kind == "not":
-        pos, neg, nodes = cnf_size(t[1], var_types, constants_of)
-        return neg, pos, nodes
+        pos, neg, nodes, neg_nodes = cnf_size(t[1], var_types, constants_of)
+        return neg, pos, neg_nodes, nodes
     if kind in ("and", "or"):
         parts = [cnf_size(c, var_types, constants_of) for c in t[1]]
-        total = min(cap, sum(p[0] for p in parts) if kind == "and" else sum(p[1] for p in parts))
-        product = 1
+        pos_sum = min(cap, sum(p[0] for p in parts))
+        neg_sum = min(cap, sum(p[1] for p in parts))
+        pos_product = neg_product = 1
         for p in parts:
-            product = min(cap, product * (p[1] if kind == "and" else p[0]))
+            pos_product = min(cap, pos_product * p[0])
+            neg_product = min(cap, neg_product * p[1])
         nodes = min(cap, 1 + sum(p[2] for p in parts))
-        return (total, product, nodes) if kind == "and" else (product, total, nodes)
+        neg_nodes = min(cap, 1 + sum(p[3] for p in parts))
+        if kind == "and":  # !(A ^ B) is !A v !B
+            return pos_sum, neg_product, nodes, neg_nodes
+        return pos_product, neg_sum, nodes, neg_nodes
     if kind in ("imp", "eqv"):
-        pa, na, sa = cnf_size(t[1], var_types, constants_of)
-        pb, nb, sb = cnf_size(t[2], var_types, constants_of)
+        pa, na, sa, ma = cnf_size(t[1], var_types, constants_of)
+        pb, nb, sb, mb = cnf_size(t[2], var_types, constants_of)
         if kind == "imp":  # B v !A, and its negation A ^ !B
-            return min(cap, pb * na), min(cap, nb + pa), min(cap, sa + sb + 1)
+            return (min(cap, pb * na), min(cap, nb + pa), min(cap, 1 + sb + ma),
+                    min(cap, 1 + sa + mb))
         # (A v !B) ^ (!A v B), and its negation (!A ^ B) v (A ^ !B)
-        return (min(cap, pa * nb + na * pb), min(cap, (na + pb) * (pa + nb)),
-                min(cap, 2 * (sa + sb) + 3))
-    pos, neg, nodes = cnf_size(t[2], var_types, constants_of)
+        both = min(cap, 3 + sa + sb + ma + mb)
+        return min(cap, pa * nb + na * pb), min(cap, (na + pb) * (pa + nb)), both, both
+    pos, neg, nodes, neg_nodes = cnf_size(t[2], var_types, constants_of)
     count = 1
     for name in t[1]:
         count = min(cap, count * max(1, len(constants_of(var_types[name]))))
-    if kind == "exist":  # a disjunction of ``count`` copies; negated, a FORALL
-        return min(cap, pos ** min(count, 64)), neg, min(cap, count * nodes + 1)
-    return pos, min(cap, neg ** min(count, 64)), min(cap, count * nodes + 1)
+    if kind == "exist":  # a disjunction of ``count`` copies; negated, a FORALL (renamed only)
+        return (min(cap, pos ** min(count, 64)), neg, min(cap, count * nodes + 1),
+                min(cap, neg_nodes + 1))
+    return (pos, min(cap, neg ** min(count, 64)), min(cap, nodes + 1),
+            min(cap, count * neg_nodes + 1))
 
 
 def check_cnf_size(t, var_types: dict[str, str], constants_of,
@@ -123,7 +132,7 @@ def check_cnf_size(t, var_types: dict[str, str], constants_of,
         The CNF would have more than :data:`MAX_CLAUSES` clauses, or its
         negation normal form more than :data:`MAX_NNF_NODES` nodes.
     """
-    clauses, _, nodes = cnf_size(t, var_types, constants_of)
+    clauses, _, nodes, _ = cnf_size(t, var_types, constants_of)
     if clauses > MAX_CLAUSES:
         cap = 4 * max(MAX_CLAUSES, MAX_NNF_NODES)
         shown = f"{clauses}" if clauses < cap else f"more than {cap}"

@@ -220,6 +220,8 @@ def _nesting_depth(sentence) -> int:
     stack = [(sentence, 1)]
     while stack:
         node, depth = stack.pop()
+        if isinstance(node, (ast.Variable, ast.Constant)):
+            continue  # a leaf is no level
         deepest = max(deepest, depth)
         if isinstance(node, (ast.And, ast.Or)):
             children = node.items
