@@ -23,11 +23,15 @@ def out(tmp_path_factory):
 
 
 _CACHE: dict = {}
+#: seconds an image may take here: the quick size's 15 s is wall time, which a loaded
+#: machine can exceed (an image given up would change the numbers under test)
+NO_GIVING_UP = 3600.0
 
 
 def _run(name, out):
     if name not in _CACHE:
-        _CACHE[name] = run_experiment(name, ExperimentOptions(out, quick=True, seed=1))
+        _CACHE[name] = run_experiment(name, ExperimentOptions(out, quick=True, seed=1,
+                                                              time_limit=NO_GIVING_UP))
     return _CACHE[name]
 
 
