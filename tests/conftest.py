@@ -5,6 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# hypothesis's wall-clock checks (a per-example deadline, "data generation too slow") depend
+# on the machine's load, not on the code: off for every test (CI shares 2 cores)
+settings.register_profile("load-independent", deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("load-independent")
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = (REPO.parent / "shared").resolve()
