@@ -129,7 +129,8 @@ def syntax_error(
 
 
 # a number run straight into a letter or a second point: ``1.x``, ``2.5.1``
-_MALFORMED_NUMBER = re.compile(r"(?<![A-Za-z0-9_'\-.])-?[0-9]+\.(?:[0-9]*\.|[0-9]*[A-Za-z_])")
+_MALFORMED_NUMBER = re.compile(
+    r"(?<![A-Za-z0-9_'\-.])-?[0-9]+\.(?:[0-9]*\.|[0-9]*(?!e[+\-]?[0-9])[A-Za-z_])")
 
 
 def _named_error(ctx: _Context, line: int, column: int, cls: type) -> Exception | None:
