@@ -14,6 +14,7 @@ expression: ``(world[atoms] != negated).any(axis=1).sum()``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,10 +167,11 @@ def ground_templates(model: CompiledModel, evidence: Evidence) -> TrainingWorld:
 def _ground_clause(model: CompiledModel, atoms: AtomIndex, index: int,
                    clause: Clause) -> ClauseGroundings:
     sizes = [model.types[t].size for t in clause.var_types]
-    total = int(np.prod(sizes, dtype=np.int64)) if sizes else 1
+    total = math.prod(sizes)  # exact: an int64 product overflows on many variables
     if total > MAX_GROUNDINGS:
+        shown = total if total < 10**18 else f"about 10^{int(math.log10(total))}"
         raise MemoryLimitError(
-            f"clause {index} has {total} groundings (more than {MAX_GROUNDINGS}); "
+            f"clause {index} has {shown} groundings (more than {MAX_GROUNDINGS}); "
             "learning grounds every clause fully")
     if total and sizes:
         binding = np.unravel_index(np.arange(total, dtype=np.int64), sizes)
