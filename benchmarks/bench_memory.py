@@ -4,7 +4,7 @@ Runs each problem in its own process under ``/usr/bin/time -v`` and prints the
 guard's predicted peak (``network.stats['memory_estimate']``, with its parts:
 resident memory when grounding started, ground literals kept, largest join in
 cells), the measured maximum resident set size, and their ratio.  Problems:
-smokers-N and layer1-N from ``../shared/bench/problems`` (when present), the
+smokers-N and layer1-N from ``bench/problems`` of ``--shared`` (when present), the
 layers of the thesis hierarchy in ``db/synthetic-two-squares`` (as ``hmlv
 detect --keep-layers`` wrote them), and the transitive closure
 ``R(a,b) ^ R(b,c) => R(a,c)`` over N constants.

@@ -1,7 +1,7 @@
 """Fuzz the .mln / .db readers: only HmlvError may escape, and no input may take long.
 
 Each input is a mutated program and evidence file (seeded from the compat cases
-in ``../shared/compat/*/`` when that folder exists, and from built-in seeds),
+in the ``compat/*/`` folders of ``--shared`` when present, and from built-in seeds),
 read and compiled in this process exactly as ``hmlv check -e`` does
 (:func:`check_texts`).  Mutations: byte flips, deletions, duplications, inserted
 unicode, long lines, deep nesting, huge numbers, NaN/inf, a byte-order mark,
@@ -15,8 +15,11 @@ when either count is not zero.
 
 Usage::
 
-    nice python benchmarks/fuzz_parsers.py [-n 100000] [--seed 1] [--slow 2]
+    nice python benchmarks/fuzz_parsers.py [-n 100000] [--seed 1] [--slow 2] [--jobs 2]
                                            [--shared PATH] [--save DIR]
+
+``--jobs N`` splits the inputs over N worker processes (seeds spawned from
+``--seed``) and sums their counts.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """A CI-sized run of the parser fuzzer (``benchmarks/fuzz_parsers.py`` runs 100,000 on demand).
 
 Mutated programs and evidence (built-in seeds, and the compat cases of
-``../shared`` when present) are read and compiled as ``hmlv check -e`` does:
+the shared data folder when present) are read and compiled as ``hmlv check -e`` does:
 only :class:`~hmlv.errors.HmlvError` may escape, and each error is located.
 """
 
