@@ -173,7 +173,8 @@ INFER_TABLE: dict[str, Flag] = flag_table(
     Flag("seed", "int", "random seed (default 2350877, as Alchemy)"),
     Flag("lazy", "tog", "lazy inference", _LAZY),
     Flag("lazyNoApprox", "tog", "lazy inference without approximation", _LAZY),
-    Flag("memLimit", "int", "largest grounding memory in kilobytes (-1: no limit)"),
+    Flag("memLimit", "int", "refuse a grounding predicted to need more than this many KB "
+         "(default 4 GiB; -1: no limit)"),
     Flag("PrintSamplePerIteration", "tog", "print HMCS samples", _HYBRID),
     Flag("SAInterval", "int", "hybrid SA interval", _HYBRID),
     Flag("MaxSeconds", "str", "hybrid MaxWalkSAT / SA seconds", _HYBRID),
