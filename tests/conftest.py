@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -9,8 +10,11 @@ from hypothesis import HealthCheck, settings
 
 # hypothesis's wall-clock checks (a per-example deadline, "data generation too slow") depend
 # on the machine's load, not on the code: off for every test (CI shares 2 cores)
+# on CI (CI=true) the examples are drawn from a fixed seed, so a run is repeatable; locally
+# they vary from run to run (benchmarks/fuzz_parsers.py explores further on demand)
 settings.register_profile("load-independent", deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
+                          suppress_health_check=[HealthCheck.too_slow],
+                          derandomize=bool(os.environ.get("CI")))
 settings.load_profile("load-independent")
 
 REPO = Path(__file__).resolve().parents[1]
