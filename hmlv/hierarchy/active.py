@@ -21,7 +21,7 @@ from hmlv.errors import ConfigError
 from hmlv.vision.evidence import Layer0
 from hmlv.vision.geometry import Line
 
-__all__ = ["look_harder", "extend_lines", "unexplained_parts", "reachable_labels",
+__all__ = ["look_harder", "LookPresets", "extend_lines", "unexplained_parts", "reachable_labels",
            "RoiOptions", "plan_rois", "LOOKS", "impulse_fraction", "denoise_region",
            "erase_lines"]
 
@@ -121,36 +121,75 @@ def erase_lines(pixels: np.ndarray, roi, lines, width_px: int = 7) -> np.ndarray
     return out
 
 
-def _look(pixels, preset: str, look: str, roi, sensitivity: float,
-          known: Layer0 | None = None) -> Layer0:
-    """One look at a region: the initial or relaxed column; the initial column with
-    edge, line and ellipse thresholds scaled by ``sensitivity`` (more sensitive); or
-    (``curves``) the initial column's sectors on the region with the lines of
-    ``known`` erased (:func:`erase_lines`)."""
-    from hmlv.vision.api import extract
-    from hmlv.vision.presets import load_preset
+class LookPresets:
+    """The vision presets of the looks of :func:`look_harder`, each loaded once.
 
-    if look not in LOOKS:
-        raise ConfigError(f"unknown look '{look}'; choose one of {', '.join(LOOKS)}")
+    ``"initial"`` and ``"curves"`` take the preset's initial column, ``"relaxed"`` its
+    active-vision column, ``"sensitive"`` the initial column with the edge, line and
+    ellipse thresholds times ``sensitivity``.  A preset is loaded when first asked
+    for, then kept: one detector (and so one batch worker) loads each column once.
+
+    Parameters
+    ----------
+    name : str
+        Vision preset name.
+    sensitivity : float
+        Threshold factor of the sensitive look.
+    initial : Preset, optional
+        The initial column, when it is loaded already.
+    """
+
+    def __init__(self, name: str, sensitivity: float = 0.6, initial=None) -> None:
+        self.name = name
+        self.sensitivity = sensitivity
+        self._loaded: dict[str, object] = {}
+        if initial is not None:
+            self._loaded["initial"] = initial
+
+    def get(self, look: str = "initial"):
+        """The :class:`~hmlv.vision.presets.Preset` of a look (``"initial"`` for layer 0)."""
+        from hmlv.vision.presets import load_preset
+
+        if look not in LOOKS:
+            raise ConfigError(f"unknown look '{look}'; choose one of {', '.join(LOOKS)}")
+        column = {"curves": "initial"}.get(look, look)
+        if column not in self._loaded:
+            if column == "sensitive":
+                p = self.get("initial").params
+                k = self.sensitivity
+                overrides = {"canny.low": p.canny.low * k, "canny.high": p.canny.high * k,
+                             "hough_lines.threshold": max(2, int(round(p.hough_lines.threshold
+                                                                       * k))),
+                             "hough_lines.min_length": p.hough_lines.min_length * k,
+                             "ellipses.min_points": max(5, int(round(p.ellipses.min_points
+                                                                     * k)))}
+                self._loaded[column] = load_preset(self.name, relaxed=False,
+                                                   overrides=overrides)
+            else:
+                self._loaded[column] = load_preset(self.name, relaxed=column == "relaxed")
+        return self._loaded[column]
+
+
+def _look(pixels, presets: LookPresets, look: str, roi, known: Layer0 | None = None
+          ) -> Layer0:
+    """One look at a region: the initial or relaxed column; the initial column with
+    edge, line and ellipse thresholds scaled (more sensitive); or (``curves``) the
+    initial column's sectors on the region with the lines of ``known`` erased
+    (:func:`erase_lines`)."""
+    from hmlv.vision.api import extract
+
+    preset = presets.get(look)
     if look == "curves":
         lines = [g for g in (known.constants.values() if known is not None else ())
                  if isinstance(g, Line)]
-        found = extract(erase_lines(pixels, roi, lines), preset=preset, relaxed=False,
-                        roi=roi)
+        found = extract(erase_lines(pixels, roi, lines), preset=preset,
+                        relaxed=preset.relaxed, roi=roi)
         sectors = {k: g for k, g in found.constants.items() if g.kind == "sector"}
         return Layer0(found.image, found.size, sectors)
-    if look != "sensitive":
-        return extract(pixels, preset=preset, relaxed=look == "relaxed", roi=roi)
-    p = load_preset(preset).params
-    k = sensitivity
-    overrides = {"canny.low": p.canny.low * k, "canny.high": p.canny.high * k,
-                 "hough_lines.threshold": max(2, int(round(p.hough_lines.threshold * k))),
-                 "hough_lines.min_length": p.hough_lines.min_length * k,
-                 "ellipses.min_points": max(5, int(round(p.ellipses.min_points * k)))}
-    return extract(pixels, preset=preset, relaxed=False, roi=roi, overrides=overrides)
+    return extract(pixels, preset=preset, relaxed=preset.relaxed, roi=roi)
 
 
-def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances,
+def look_harder(image: np.ndarray, layer0, preset: str | LookPresets, rois, tolerances,
                 looks: tuple = ("relaxed",), border_px: float = 3.0,
                 denoise: bool = True, sensitivity: float = 0.6):
     """Layer-0 evidence of ``image`` with every ROI re-extracted and merged.
@@ -169,8 +208,9 @@ def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances,
         The full image.
     layer0 : Layer0
         The evidence so far.
-    preset : str
-        Vision preset name.
+    preset : str or LookPresets
+        Vision preset name, or the looks' presets already loaded (a detector passes
+        its own, so that nothing is loaded again per image).
     rois : list of (x, y, w, h)
     tolerances : Tolerances
         Tolerances deciding which new primitives duplicate old ones.
@@ -189,10 +229,11 @@ def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances,
     denoise : bool
         Median-filter noisy regions before looking.
     sensitivity : float
-        Threshold factor of the sensitive look.
+        Threshold factor of the sensitive look (when ``preset`` is a name).
     """
     from hmlv.vision.evidence import merge_layer0
 
+    presets = preset if isinstance(preset, LookPresets) else LookPresets(preset, sensitivity)
     width, height = (int(v) for v in layer0.size)
     rois = [tuple(int(v) for v in roi) for roi in rois if roi[2] >= 2 and roi[3] >= 2]
     names = [("relaxed" if look else "initial") if isinstance(look, bool) else look
@@ -203,7 +244,7 @@ def look_harder(image: np.ndarray, layer0, preset: str, rois, tolerances,
         whole: dict = {}
         cut: dict = {}
         for roi, pixels in zip(rois, views, strict=True):
-            found = _look(pixels, preset, look, roi, sensitivity, merged)
+            found = _look(pixels, presets, look, roi, merged)
             for name, g in found.constants.items():
                 key = f"{name}@{roi}"
                 (cut if _reaches_border(g, roi, width, height, border_px) else whole)[key] = g

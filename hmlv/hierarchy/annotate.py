@@ -7,8 +7,6 @@ with its probability.  Parts no detection uses are not drawn.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import cv2
@@ -81,17 +79,11 @@ def annotate(image: np.ndarray, detections, parts_by_name: dict, primitives: dic
 
 
 def write_png(path: Path, image: np.ndarray) -> None:
-    """Write a PNG atomically (temporary file, then rename)."""
+    """Write a PNG atomically (through :mod:`hmlv._io`)."""
+    from hmlv._io import write_bytes
+
     ok, data = cv2.imencode(".png", image)
     if not ok:
         raise HmlvError(f"could not encode the annotated image for '{path}'")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data.tobytes())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    write_bytes(path, data.tobytes(), what="annotated image")

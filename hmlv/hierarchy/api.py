@@ -10,69 +10,23 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from hmlv.errors import ConfigError, did_you_mean
-from hmlv.hierarchy.active import LOOKS, RoiOptions, look_harder, plan_rois, reachable_labels
+from hmlv.hierarchy.active import LookPresets, look_harder, plan_rois, reachable_labels
 from hmlv.hierarchy.decision import Detection, Priors, final_map
 from hmlv.hierarchy.layermodel import LoadedModel, load_model
-from hmlv.hierarchy.runner import HierarchyResult, RunOptions, primitive_parts, run_hierarchy
+from hmlv.hierarchy.options import DetectOptions
+from hmlv.hierarchy.runner import HierarchyResult, primitive_parts, run_hierarchy
 
-__all__ = ["DetectOptions", "ImageResult", "detect", "check_priors", "DEFAULT_MODEL"]
+__all__ = ["DetectOptions", "ImageResult", "Detector", "detect", "check_priors",
+           "DEFAULT_MODEL"]
 
 #: the bundled model used when none is given
 DEFAULT_MODEL = "synthetic"
-
-
-@dataclass(frozen=True)
-class DetectOptions:
-    """Settings of :func:`detect`.
-
-    Parameters
-    ----------
-    active_vision : bool
-        Look harder at regions of interest after the first pass.
-    av_rounds : int
-        Largest number of active-vision rounds (thesis: 1).
-    method : {"bp", "mcsat"}
-        Inference algorithm of the layers.
-    seed : int
-        Random seed (MC-SAT).
-    priors : Priors
-        Prior on category and quadrant (uniform by default).
-    keep_layers : str or Path, optional
-        Directory to write every layer's ``.mln`` / ``.db`` to.
-    preset : str, optional
-        Vision preset (default: the manifest's).
-    rois : RoiOptions
-        Bounds on the regions of interest of active vision (:func:`plan_rois`).
-    looks : tuple of str
-        The looks active vision takes at each region, in order
-        (:func:`~hmlv.hierarchy.active.look_harder`): ``"relaxed"``, ``"initial"``,
-        ``"sensitive"``.
-    """
-
-    active_vision: bool = True
-    av_rounds: int = 1
-    method: str = "bp"
-    seed: int = 1
-    priors: Priors = field(default_factory=Priors)
-    keep_layers: str | Path | None = None
-    preset: str | None = None
-    rois: RoiOptions = field(default_factory=RoiOptions)
-    looks: tuple[str, ...] = ("relaxed",)
-
-    def __post_init__(self) -> None:
-        if self.av_rounds < 0:
-            raise ConfigError(f"av_rounds must be >= 0, not {self.av_rounds}")
-        if self.method not in ("bp", "mcsat"):
-            raise ConfigError(f"inference must be 'bp' or 'mcsat', not '{self.method}'")
-        bad = [look for look in self.looks if look not in LOOKS]
-        if not self.looks or bad:
-            raise ConfigError(f"looks must be some of {', '.join(LOOKS)}, not {self.looks}")
 
 
 @dataclass(frozen=True)
@@ -95,6 +49,9 @@ class ImageResult:
     timings : dict
         Seconds per stage: ``layer0``, ``layers``, ``decision``, ``active_vision``, and
         per layer ``layerN.routines`` / ``layerN.inference`` / ``layerN.interface``.
+    model : str
+        The model's name when it was chosen for this image (``--model auto``), else
+        empty.
     """
 
     image: str
@@ -104,10 +61,16 @@ class ImageResult:
     rois: list[list[tuple[int, int, int, int]]]
     layer0: object
     timings: dict
+    model: str = ""
 
     def to_json(self) -> dict:
-        """``{"image": ..., "detections": [...]}`` as in the ``hmlv detect`` schema."""
-        return {"image": self.image, "detections": [d.to_json() for d in self.detections]}
+        """``{"image": ..., "detections": [...]}`` as in the ``hmlv detect`` schema, with
+        ``"model"`` when the model was chosen per image."""
+        out = {"image": self.image}
+        if self.model:
+            out["model"] = self.model
+        out["detections"] = [d.to_json() for d in self.detections]
+        return out
 
     def parts_by_name(self) -> dict:
         """Every part of the last pass and every layer-0 primitive, by constant name."""
@@ -137,7 +100,116 @@ def check_priors(manifest, priors: Priors) -> None:
                               f"{did_you_mean(label, labels)}; its classes: {', '.join(labels)}")
 
 
-def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
+class Detector:
+    """A model, its vision presets and the detection settings, resolved once.
+
+    Everything that does not depend on the image is done here, once per batch (or
+    per batch worker): the model is parsed and checked, the priors are checked
+    against its classes, and the presets of layer 0 and of the active-vision looks
+    are loaded when first needed and then kept.  Calling the detector runs the
+    whole system on one image.
+
+    Parameters
+    ----------
+    model : str, path-like or LoadedModel
+        A model directory or a bundled model's name, or a loaded model.
+    options : DetectOptions, optional
+
+    Raises
+    ------
+    ModelError
+        The model directory, its manifest or a layer file is malformed.
+    ConfigError
+        A prior class that the model does not have, or an unknown preset.
+    """
+
+    def __init__(self, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
+                 options: DetectOptions | None = None) -> None:
+        from hmlv.vision.presets import load_preset
+
+        self.options = options or DetectOptions()
+        self.model = model if isinstance(model, LoadedModel) else load_model(model)
+        manifest = self.model.manifest
+        check_priors(manifest, self.options.priors)
+        name = self.options.preset or manifest.preset
+        self.presets = LookPresets(name, initial=load_preset(name, relaxed=False))
+        self.reach = reachable_labels(manifest)
+
+    @property
+    def preset(self):
+        """The initial-column preset (layer 0 and the routines' tolerances)."""
+        return self.presets.get("initial")
+
+    def __call__(self, image, layer0=None, pixels=None, model_name: str = "") -> ImageResult:
+        """Detect the objects of one image (see :func:`detect`).
+
+        Parameters
+        ----------
+        image : str, path-like or ndarray
+        layer0 : Layer0, optional
+            Layer-0 evidence to start from instead of extracting it.
+        pixels : ndarray, optional
+            The image already read (``image`` then only names it).
+        model_name : str
+            Recorded in the result as the model chosen for this image.
+        """
+        from hmlv.vision.io import load_image
+
+        options, loaded = self.options, self.model
+        manifest = loaded.manifest
+        preset = self.preset
+        timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        if pixels is None:
+            pixels = load_image(image)
+        name = "<array>" if isinstance(image, np.ndarray) else os.fspath(image)
+        if layer0 is None:
+            from hmlv.vision.extract import extract_layer0
+
+            layer0 = extract_layer0(pixels, preset, image_name=name)
+        elif tuple(int(v) for v in layer0.size) != (pixels.shape[1], pixels.shape[0]):
+            raise ConfigError(f"layer-0 evidence of size {tuple(layer0.size)} given for an "
+                              f"image of size {(pixels.shape[1], pixels.shape[0])}")
+        size = tuple(int(v) for v in layer0.size)
+        _add(timings, "layer0", time.perf_counter() - t0)
+        stem = Path(name).stem + "-" if name != "<array>" else ""
+
+        def one_pass(evidence, index: int) -> HierarchyResult:
+            result = run_hierarchy(loaded, evidence, preset.tolerances, options,
+                                   stem=f"{stem}pass{index}-")
+            _record(timings, result)
+            return result
+
+        passes = [one_pass(layer0, 0)]
+        t1 = time.perf_counter()
+        detections = final_map(passes[-1].candidates, manifest.region_iou)
+        _add(timings, "decision", time.perf_counter() - t1)
+        rounds: list[list[tuple[int, int, int, int]]] = []
+        for _ in range(options.av_rounds if options.active_vision else 0):
+            t2 = time.perf_counter()
+            lone = [p for ps in primitive_parts(loaded, layer0).values() for p in ps]
+            rois = plan_rois(passes[-1].parts, lone, detections, options.priors, size,
+                             manifest, self.reach, options.rois)
+            _add(timings, "decision", time.perf_counter() - t2)
+            if not rois:
+                break
+            t3 = time.perf_counter()
+            merged = look_harder(pixels, layer0, self.presets, rois, preset.tolerances,
+                                 options.looks)
+            _add(timings, "active_vision", time.perf_counter() - t3)
+            rounds.append(rois)
+            if len(merged.constants) == len(layer0.constants):
+                break
+            layer0 = merged
+            passes.append(one_pass(layer0, len(passes)))
+            t4 = time.perf_counter()
+            detections = final_map(passes[-1].candidates, manifest.region_iou)
+            _add(timings, "decision", time.perf_counter() - t4)
+        timings["total"] = time.perf_counter() - t0
+        return ImageResult(name, size, detections, passes, rounds, layer0, timings, model_name)
+
+
+def detect(image, model: str | os.PathLike | LoadedModel | Detector = DEFAULT_MODEL,
            options: DetectOptions | None = None, layer0=None, **kwargs) -> ImageResult:
     """Detect the objects of one image with a hierarchical MLN model.
 
@@ -145,8 +217,9 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
     ----------
     image : str, path-like or ndarray
         An image file, or a ``uint8`` array.
-    model : str, path-like or LoadedModel
-        A model directory (``mln_files/synthetic``) or a bundled model's name.
+    model : str, path-like, LoadedModel or Detector
+        A model directory (``mln_files/synthetic``) or a bundled model's name; or a
+        :class:`Detector` made once for many images (its options are used).
     options : DetectOptions, optional
         Settings; or give its fields as keywords (``active_vision=False``).
     layer0 : Layer0, optional
@@ -173,66 +246,10 @@ def detect(image, model: str | os.PathLike | LoadedModel = DEFAULT_MODEL,
     >>> [(d.label, d.bbox) for d in result.detections]  # doctest: +SKIP
     [('square', (100.0, 100.0, 200.0, 200.0))]
     """
-    from hmlv.vision.io import load_image
-    from hmlv.vision.presets import load_preset
-
-    if options is None:
-        options = DetectOptions(**kwargs)
-    elif kwargs:
+    if options is not None and kwargs:
         raise ConfigError("give either options=DetectOptions(...) or keywords, not both")
-    loaded = model if isinstance(model, LoadedModel) else load_model(model)
-    manifest = loaded.manifest
-    check_priors(manifest, options.priors)
-    preset_name = options.preset or manifest.preset
-    timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    pixels = load_image(image)
-    name = "<array>" if isinstance(image, np.ndarray) else os.fspath(image)
-    preset = load_preset(preset_name, relaxed=False)
-    if layer0 is None:
-        from hmlv.vision.extract import extract_layer0
-
-        layer0 = extract_layer0(pixels, preset, image_name=name)
-    elif tuple(int(v) for v in layer0.size) != (pixels.shape[1], pixels.shape[0]):
-        raise ConfigError(f"layer-0 evidence of size {tuple(layer0.size)} given for an image "
-                          f"of size {(pixels.shape[1], pixels.shape[0])}")
-    size = tuple(int(v) for v in layer0.size)
-    _add(timings, "layer0", time.perf_counter() - t0)
-    stem = Path(name).stem + "-" if name != "<array>" else ""
-    keep = Path(options.keep_layers) if options.keep_layers is not None else None
-
-    def one_pass(evidence, index: int) -> HierarchyResult:
-        run = RunOptions(method=options.method, seed=options.seed, keep_layers=keep,
-                         stem=f"{stem}pass{index}-")
-        result = run_hierarchy(loaded, evidence, preset.tolerances, run)
-        _record(timings, result)
-        return result
-
-    passes = [one_pass(layer0, 0)]
-    t1 = time.perf_counter()
-    detections = final_map(passes[-1].candidates, manifest.region_iou)
-    _add(timings, "decision", time.perf_counter() - t1)
-    reach = reachable_labels(manifest)
-    rounds: list[list[tuple[int, int, int, int]]] = []
-    for _ in range(options.av_rounds if options.active_vision else 0):
-        t2 = time.perf_counter()
-        lone = [p for ps in primitive_parts(loaded, layer0).values() for p in ps]
-        rois = plan_rois(passes[-1].parts, lone, detections, options.priors, size, manifest,
-                         reach, options.rois)
-        _add(timings, "decision", time.perf_counter() - t2)
-        if not rois:
-            break
-        t3 = time.perf_counter()
-        merged = look_harder(pixels, layer0, preset_name, rois, preset.tolerances,
-                             tuple(options.looks))
-        _add(timings, "active_vision", time.perf_counter() - t3)
-        rounds.append(rois)
-        if len(merged.constants) == len(layer0.constants):
-            break
-        layer0 = merged
-        passes.append(one_pass(layer0, len(passes)))
-        t4 = time.perf_counter()
-        detections = final_map(passes[-1].candidates, manifest.region_iou)
-        _add(timings, "decision", time.perf_counter() - t4)
-    timings["total"] = time.perf_counter() - t0
-    return ImageResult(name, size, detections, passes, rounds, layer0, timings)
+    if isinstance(model, Detector):
+        if options is not None or kwargs:
+            raise ConfigError("a Detector brings its own options")
+        return model(image, layer0)
+    return Detector(model, options or DetectOptions(**kwargs))(image, layer0)

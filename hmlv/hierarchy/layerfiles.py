@@ -4,16 +4,15 @@
 is, and the soft evidence as weighted ground unit formulas; ``layerN.db`` holds
 the hard evidence (true spatial facts and closing false lines) and the candidate
 query atoms as ``?`` lines.  ``hmlv infer -i layerN.mln -e layerN.db -q <queries>
--queryEvidence -bp`` on them gives the runner's marginals.  Files are written to a temporary name
-and renamed.
+-queryEvidence -bp`` on them gives the runner's marginals.  Files go through the
+atomic writer (:mod:`hmlv._io`).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from hmlv._io import write_text
 from hmlv.hierarchy.problem import LayerProblem
 
 __all__ = ["mln_text", "db_text", "write_layer_files", "format_weight"]
@@ -63,18 +62,6 @@ def db_text(problem: LayerProblem) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_layer_files(directory: Path, stem: str, problem: LayerProblem, rules_text: str,
                       marginals: dict[str, float] | None = None) -> tuple[Path, Path]:
     """Write ``<stem>.mln``, ``<stem>.db`` and ``<stem>.cmd`` (and the runner's marginals
@@ -82,13 +69,13 @@ def write_layer_files(directory: Path, stem: str, problem: LayerProblem, rules_t
     directory.mkdir(parents=True, exist_ok=True)
     mln = directory / f"{stem}.mln"
     db = directory / f"{stem}.db"
-    _write_atomic(mln, mln_text(problem, rules_text))
-    _write_atomic(db, db_text(problem))
+    write_text(mln, mln_text(problem, rules_text))
+    write_text(db, db_text(problem))
     queries = ",".join(problem.layer.queries)
-    _write_atomic(directory / f"{stem}.cmd",
+    write_text(directory / f"{stem}.cmd",
                   f"hmlv infer -i {mln.name} -e {db.name} -r {stem}.result -q {queries}"
                   " -queryEvidence -bp\n")
     if marginals is not None:
-        _write_atomic(directory / f"{stem}.runner.result",
+        write_text(directory / f"{stem}.runner.result",
                       "".join(f"{atom} {p:.9g}\n" for atom, p in marginals.items()))
     return mln, db

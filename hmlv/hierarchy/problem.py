@@ -29,7 +29,11 @@ from hmlv.hierarchy.interface import probability_to_weight
 from hmlv.hierarchy.manifest import LayerSpec, Manifest
 from hmlv.hierarchy.parts import Part
 
-__all__ = ["LayerProblem", "LayerModelInfo", "build_problem", "placeholder_constant"]
+__all__ = ["LayerProblem", "LayerModelInfo", "EvidenceArrays", "build_problem",
+           "placeholder_constant"]
+
+#: truth codes of :class:`EvidenceArrays` blocks (those of :mod:`hmlv.lang.database`)
+FALSE, TRUE, UNKNOWN = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -54,6 +58,27 @@ class LayerModelInfo:
 
 
 @dataclass(frozen=True)
+class EvidenceArrays:
+    """A layer's evidence as arrays, in the order of its ``.db`` text.
+
+    Attributes
+    ----------
+    constants : tuple of str
+        Constant names; ``blocks`` refer to them by position.
+    blocks : tuple
+        ``(predicate, codes, truth)`` per group of lines: ``codes`` an int64 array with
+        one row per atom and one column per argument (positions in ``constants``),
+        ``truth`` one of ``TRUE``, ``FALSE``, ``UNKNOWN``; true facts first, then the
+        closing false lines, then the candidate query atoms
+        (:func:`hmlv.hierarchy.layerfiles.db_text` writes the same atoms in the same
+        order).
+    """
+
+    constants: tuple[str, ...]
+    blocks: tuple[tuple[str, np.ndarray, int], ...]
+
+
+@dataclass(frozen=True)
 class LayerProblem:
     """The ground problem of one layer (all names are Alchemy constant names).
 
@@ -74,6 +99,9 @@ class LayerProblem:
         ``.db`` (read with ``-queryEvidence``).
     parts : dict
         Constant name -> :class:`Part` of the layer's inputs.
+    evidence : EvidenceArrays, optional
+        The hard evidence and the query atoms as arrays (what the grounder reads
+        unless the layers are kept as text).
     """
 
     layer: LayerSpec
@@ -83,6 +111,7 @@ class LayerProblem:
     soft: list[tuple[str, tuple[str, ...], float]]
     candidates: dict[str, list[tuple[str, ...]]]
     parts: dict[str, Part] = field(default_factory=dict)
+    evidence: EvidenceArrays | None = None
 
     @property
     def n_candidates(self) -> int:
@@ -139,6 +168,15 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
         if not constants[t]:
             constants[t] = [placeholder_constant(t)]
     sizes = {t: len(by_type.get(t, [])) for t in all_types}
+    offsets: dict[str, int] = {}
+    table: list[str] = []
+    for t in sorted(all_types):
+        offsets[t] = len(table)
+        table.extend(constants[t])
+
+    def codes_of(pred: str, rows: np.ndarray) -> np.ndarray:
+        base = np.array([offsets[t] for t in decl[pred]], dtype=np.int64)
+        return rows.reshape(len(rows), len(base)).astype(np.int64) + base
 
     def shape_of(pred: str) -> tuple[int, ...]:
         return tuple(sizes[t] for t in decl[pred])
@@ -183,8 +221,10 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
     # the facts the candidates' clauses can mention (all of them for uncovered predicates)
     true_facts: dict[str, list[tuple[str, ...]]] = {}
     false_facts: dict[str, list[tuple[str, ...]]] = {}
+    true_blocks: list[tuple[str, np.ndarray, int]] = []
+    false_blocks: list[tuple[str, np.ndarray, int]] = []
     for pred in list(primitive_preds) + [s.predicate for s in layer.evidence]:
-        if pred in true_facts:
+        if pred in true_facts or pred in false_facts:
             continue
         dense = holds[pred]
         if pred not in info.uncovered and pred not in primitive_preds:
@@ -195,18 +235,24 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
                     needed[tuple(rows[:, p] for p in positions)] = True
             dense = dense & needed
         names = [[p.name for p in by_type[t]] for t in decl[pred]]
-        facts = [tuple(names[k][i] for k, i in enumerate(row))
-                 for row in np.argwhere(dense).tolist()]
+        rows = np.argwhere(dense)
+        facts = [tuple(names[k][i] for k, i in enumerate(row)) for row in rows.tolist()]
         if facts:
             true_facts[pred] = facts
+            true_blocks.append((pred, codes_of(pred, rows), TRUE))
         else:
             false_facts[pred] = [tuple(constants[t][0] for t in decl[pred])]
+            false_blocks.append((pred, codes_of(pred, np.zeros((1, len(decl[pred])),
+                                                                dtype=np.int64)), FALSE))
     # a composite kind without parts: its placeholder joins the type through a 0-weight atom
     for kind_name in layer.inputs:
         kind = manifest.kinds[kind_name]
         if not kind.primitive and not parts_by_kind.get(kind_name):
             soft.append((kind.predicate, (placeholder_constant(kind.type),), 0.0))
     all_parts = {p.name: p for parts in by_type.values() for p in parts}
+    query_blocks = [(pred, codes_of(pred, rows), UNKNOWN) for pred, rows in cand_index.items()
+                    if len(rows)]
+    evidence = EvidenceArrays(tuple(table), tuple(true_blocks + false_blocks + query_blocks))
     return LayerProblem(layer=layer, constants={t: tuple(c) for t, c in constants.items()},
                         true_facts=true_facts, false_facts=false_facts, soft=soft,
-                        candidates=candidates, parts=all_parts)
+                        candidates=candidates, parts=all_parts, evidence=evidence)

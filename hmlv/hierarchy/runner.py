@@ -25,37 +25,12 @@ from hmlv.hierarchy.engine import solve
 from hmlv.hierarchy.interface import region_labels, select
 from hmlv.hierarchy.layerfiles import write_layer_files
 from hmlv.hierarchy.layermodel import LoadedModel
+from hmlv.hierarchy.options import DetectOptions
 from hmlv.hierarchy.parts import Part, UnionGeometry, bbox_of, compose_geometry
 from hmlv.hierarchy.problem import LayerProblem, build_problem
 from hmlv.hierarchy.routines import RoutineEvaluator
 
-__all__ = ["RunOptions", "LayerReport", "HierarchyResult", "run_hierarchy", "primitive_parts"]
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """Settings of one pass through the layers.
-
-    Parameters
-    ----------
-    method : {"bp", "mcsat"}
-        Inference algorithm of every layer.
-    seed : int
-        Seed of the random generator (MC-SAT).
-    keep_layers : Path, optional
-        Write every layer's ``.mln`` and ``.db`` here.
-    stem : str
-        File-name prefix of the kept layers (e.g. the image stem and pass).
-    """
-
-    method: str = "bp"
-    seed: int = 1
-    keep_layers: Path | None = None
-    stem: str = ""
-
-    def __post_init__(self) -> None:
-        if self.method not in ("bp", "mcsat"):
-            raise ConfigError(f"inference method must be 'bp' or 'mcsat', not '{self.method}'")
+__all__ = ["LayerReport", "HierarchyResult", "run_hierarchy", "primitive_parts"]
 
 
 @dataclass(frozen=True)
@@ -91,8 +66,8 @@ def primitive_parts(model: LoadedModel, layer0) -> dict[str, list[Part]]:
     return out
 
 
-def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = RunOptions()
-                  ) -> HierarchyResult:
+def run_hierarchy(model: LoadedModel, layer0, tolerances, options: DetectOptions | None = None,
+                  stem: str = "") -> HierarchyResult:
     """Run every layer of ``model`` on layer-0 evidence ``layer0`` (a vision ``Layer0``).
 
     Parameters
@@ -101,8 +76,13 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
     layer0 : hmlv.vision.evidence.Layer0
     tolerances : hmlv.vision.routines.tolerances.Tolerances
         Tolerances of the visual routines.
-    options : RunOptions
+    options : DetectOptions, optional
+        ``method``, ``seed`` (a fresh generator per pass) and ``keep_layers`` (write
+        every layer's files there, and solve it from that text).
+    stem : str
+        File-name prefix of the kept layers (e.g. the image stem and pass).
     """
+    options = options or DetectOptions()
     manifest = model.manifest
     rng = np.random.default_rng(options.seed)
     evaluator = RoutineEvaluator(tolerances)
@@ -118,11 +98,13 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: RunOptions = 
         t0 = time.perf_counter()
         problem = build_problem(manifest, spec, layer.info, parts_by_kind, evaluator)
         t1 = time.perf_counter()
-        marginals = solve(layer, problem, options.method, rng) if problem.n_candidates else {}
+        keep = options.keep_layers is not None
+        marginals = (solve(layer, problem, options.method, rng, text=keep)
+                     if problem.n_candidates else {})
         t2 = time.perf_counter()
-        if options.keep_layers is not None:
-            stem = f"{options.stem}{spec.name}" if options.stem else spec.name
-            write_layer_files(Path(options.keep_layers), stem, problem, layer.text, marginals)
+        if keep:
+            write_layer_files(Path(options.keep_layers), f"{stem}{spec.name}", problem,
+                              layer.text, marginals)
         atoms = [(pred, args) for pred, tuples in problem.candidates.items() for args in tuples]
         probs = np.array([marginals.get(_text(pred, args), 0.0) for pred, args in atoms])
         groups = np.array([a[0] for a in atoms], dtype=object) if atoms else None

@@ -150,7 +150,7 @@ def test_active_vision_recovers_a_square_whose_evidence_was_removed(model):
 
 
 def test_the_curves_look_fits_the_half_ellipse_with_the_known_lines_erased():
-    from hmlv.hierarchy.active import _look, erase_lines
+    from hmlv.hierarchy.active import LookPresets, _look, erase_lines
     from hmlv.vision.evidence import Layer0
 
     img = np.full((480, 640), 245, np.uint8)
@@ -164,7 +164,7 @@ def test_the_curves_look_fits_the_half_ellipse_with_the_known_lines_erased():
     assert erased[200, 240] == 245 and erased[200, 360] == 245   # the sides are gone
     assert erased[325, 300] == 20                                # the arc's bottom stays
     assert img[200, 240] == 20                                   # on a copy
-    found = _look(img, "synthetic", "curves", roi, 0.6, known)
+    found = _look(img, LookPresets("synthetic"), "curves", roi, known)
     (arc,) = found.constants.values()
     assert arc.kind == "sector"
     assert abs(arc.center[0] - 300) <= 2 and abs(arc.center[1] - 300) <= 2
