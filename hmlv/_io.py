@@ -19,7 +19,8 @@ from typing import IO
 
 from hmlv.errors import InputError
 
-__all__ = ["atomic_output", "write_text", "write_bytes", "write_lines", "check_writable"]
+__all__ = ["atomic_output", "write_text", "write_bytes", "write_lines", "check_writable",
+           "LineLog"]
 
 
 def _describe(error: OSError) -> str:
@@ -138,3 +139,69 @@ def write_lines(path: str | os.PathLike, lines: Iterable[str], *,
         for line in lines:
             handle.write(line)
             handle.write("\n")
+
+
+class LineLog:
+    """An append-only log of whole lines that survives a kill (``hmlv detect --jsonl``).
+
+    Each :meth:`append` writes one complete line with a single ``write`` on a file
+    opened for appending, then flushes it to the disk (``fsync``): a line is either
+    all there or, if the run died during the write, a torn last line without its
+    newline.  Opening with ``resume=True`` reads the complete lines (:attr:`lines`)
+    and cuts such a torn tail off; ``resume=False`` starts the log empty (an existing
+    file is replaced through :func:`write_text`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    resume : bool
+    what : str
+        How an error names the file.
+
+    Raises
+    ------
+    InputError
+        The file cannot be created, read or written.
+    """
+
+    def __init__(self, path: str | os.PathLike, resume: bool = False, *,
+                 what: str = "log file") -> None:
+        self.path = check_writable(path, what)
+        self.what = what
+        self.lines: list[str] = []
+        try:
+            if resume and self.path.is_file():
+                data = self.path.read_bytes()
+                whole = data[: data.rfind(b"\n") + 1]
+                self.lines = whole.decode("utf-8", errors="replace").splitlines()
+                if len(whole) != len(data):
+                    os.truncate(self.path, len(whole))
+            else:
+                write_text(self.path, "", what=what)
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        except OSError as error:
+            raise InputError(f"cannot write {what} '{path}': {_describe(error)}") from None
+
+    def append(self, line: str) -> None:
+        """Write ``line`` and a newline at the end of the log, durably."""
+        data = (line.rstrip("\n") + "\n").encode("utf-8")
+        try:
+            written = os.write(self._fd, data)
+            while written < len(data):
+                written += os.write(self._fd, data[written:])
+            os.fsync(self._fd)
+        except OSError as error:
+            raise InputError(f"cannot write {self.what} '{self.path}': "
+                             f"{_describe(error)}") from None
+
+    def close(self) -> None:
+        """Close the log."""
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+    def __enter__(self) -> LineLog:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -267,20 +267,54 @@ def render_command(outdir, dataset, n_scenes, seed, size, views):
 # --- hierarchy commands (detect) --------------------------------------------
 
 
+def _jobs_option(func):
+    """``-j N``: worker processes (default: the cores available)."""
+    return click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+                        help="Worker processes on this machine [default: the cores "
+                             "available].")(func)
+
+
+def _scheduler_option(func):
+    """``--scheduler ADDRESS``: run on a Dask cluster."""
+    return click.option("--scheduler", default=None, metavar="ADDRESS",
+                        help="Run on this Dask distributed scheduler (tcp://host:8786; "
+                             "needs hmlv[dask]); the images must be readable by the "
+                             "workers.")(func)
+
+
 @main.command("detect")
 @click.argument("images", nargs=-1, required=True)
-@click.option("--model", default="synthetic", show_default=True,
-              help="Model directory (manifest + layer .mln files) or a bundled model's name.")
+@click.option("--model", default="auto", show_default=True,
+              help="auto (per image: synthetic for line drawings, icub for plain rendered "
+                   "or photographed objects, real for a textured object), a bundled "
+                   "model's name, or a model directory (./NAME for a local folder).")
 @click.option("--no-active-vision", is_flag=True, help="Skip the active-vision rounds.")
 @click.option("--av-rounds", type=int, default=1, show_default=True,
               help="Largest number of active-vision rounds.")
+@click.option("--looks", default="relaxed", show_default=True,
+              help="Looks active vision takes at each region, in order, comma-separated: "
+                   "relaxed, initial, sensitive, curves.")
+@click.option("--roi-primitives", is_flag=True,
+              help="Lone layer-0 primitives seed regions of interest too (as the noise and "
+                   "incompleteness experiments do).")
+@click.option("--max-rois", type=click.IntRange(min=1), default=6, show_default=True,
+              help="Largest number of regions of interest per round.")
+@click.option("--max-roi-area", type=click.FloatRange(0, 1, min_open=True), default=0.75,
+              show_default=True, help="Largest share of the image the regions may cover.")
 @click.option("--inference", type=click.Choice(["bp", "mcsat"]), default="bp",
               show_default=True, help="Inference algorithm of every layer.")
 @click.option("--prior-class", multiple=True, help="A class to look for (repeatable).")
 @click.option("--prior-quadrant", default="", help="Quadrant priors, e.g. tl=0.7,br=0.1.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Random seed (MC-SAT).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False),
-              help="Write the detections as JSON here.")
+              help="Write the detections as JSON here (an existing file is kept when "
+                   "images fail).")
+@click.option("--jsonl", "jsonl_path", type=click.Path(dir_okay=False),
+              help="Append one JSON line per image here as soon as it is done.")
+@click.option("--resume", is_flag=True,
+              help="With --jsonl: keep the images already in it, detect only the rest.")
+@_jobs_option
+@_scheduler_option
 @click.option("--annotate", "annotate_dir", type=click.Path(file_okay=False),
               help="Write annotated PNGs into this directory.")
 @click.option("--keep-layers", type=click.Path(file_okay=False),
@@ -288,36 +322,79 @@ def render_command(outdir, dataset, n_scenes, seed, size, views):
 @click.option("--profile", is_flag=True, help="Print seconds per stage and per layer.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @handle_errors
-def detect_command(images, model, no_active_vision, av_rounds, inference, prior_class,
-                   prior_quadrant, seed, json_path, annotate_dir, keep_layers, profile, quiet):
+def detect_command(images, model, no_active_vision, av_rounds, looks, roi_primitives,
+                   max_rois, max_roi_area, inference, prior_class, prior_quadrant, seed,
+                   json_path, jsonl_path, resume, jobs, scheduler, annotate_dir, keep_layers,
+                   profile, quiet):
     """Detect objects in IMAGES (files or directories) with a hierarchical MLN model."""
     import json as json_module
+    from pathlib import Path
 
     from tqdm import tqdm
 
-    from hmlv.hierarchy.api import DetectOptions, check_priors
-    from hmlv.hierarchy.batch import collect_images, profile_text, run_batch, write_json
+    from hmlv._io import LineLog, check_writable
+    from hmlv.errors import ConfigError
+    from hmlv.hierarchy.active import RoiOptions
+    from hmlv.hierarchy.batch import (
+        available_cores,
+        collect_images,
+        profile_text,
+        run_batch,
+        write_json,
+    )
+    from hmlv.hierarchy.choose import make_detector
     from hmlv.hierarchy.decision import Priors, parse_quadrant_prior
-    from hmlv.hierarchy.layermodel import load_model
+    from hmlv.hierarchy.manifest import shadowing_folder
+    from hmlv.hierarchy.options import DetectOptions
 
-    loaded = load_model(model)
+    if resume and not jsonl_path:
+        raise ConfigError("--resume needs --jsonl FILE (the log to resume)")
+    shadow = shadowing_folder(model)
+    if shadow is not None:
+        click.echo(f"warning: the folder '{shadow}' has the name of a bundled model; "
+                   f"using the bundled '{model}' (give ./{model} for the folder)", err=True)
     priors = Priors(classes=tuple(prior_class), quadrants=parse_quadrant_prior(prior_quadrant))
-    check_priors(loaded.manifest, priors)
     options = DetectOptions(active_vision=not no_active_vision, av_rounds=av_rounds,
-                            method=inference, seed=seed, priors=priors, keep_layers=keep_layers)
+                            method=inference, seed=seed, priors=priors, keep_layers=keep_layers,
+                            looks=tuple(v.strip() for v in looks.split(",") if v.strip()),
+                            rois=RoiOptions(primitives=roi_primitives, max_rois=max_rois,
+                                            max_area=max_roi_area))
     paths = collect_images(images)
-    bar = tqdm(total=len(paths), unit="image", disable=quiet or len(paths) < 2, file=sys.stderr)
-    batch = run_batch(paths, loaded, options, annotate_dir,
-                      on_error=lambda image, error: tqdm.write(
-                          f"{image}: {str(error).splitlines()[0]}", file=sys.stderr),
-                      progress=bar.update)
-    bar.close()
     if json_path:
-        write_json(json_path, batch.to_json())
+        Path(json_path).parent.mkdir(parents=True, exist_ok=True)
+        check_writable(json_path, "JSON file")
+    # the model is checked (and, in this process, loaded) once, before any image
+    detector = make_detector(model, options)
+    jobs = jobs or available_cores()
+    bar = tqdm(total=len(paths), unit="image", disable=quiet or len(paths) < 2, file=sys.stderr)
+
+    def report(record) -> None:
+        if not record.ok:
+            tqdm.write(f"{record.image}: {record.error.splitlines()[0]}", file=sys.stderr)
+        bar.update()
+
+    log = LineLog(jsonl_path, resume=resume, what="JSON-lines file") if jsonl_path else None
+    try:
+        batch = run_batch(paths, detector, annotate_dir=annotate_dir, jobs=jobs,
+                          scheduler=scheduler, log=log, on_record=report)
+    finally:
+        bar.close()
+        if log is not None:
+            log.close()
+    document = batch.to_json()
+    if json_path:
+        target = Path(json_path)
+        if batch.failures and target.exists():
+            partial = target.with_name(f"{target.stem}.partial{target.suffix or '.json'}")
+            write_json(partial, document)
+            click.echo(f"kept the existing {target}: {len(batch.failures)} image(s) failed; "
+                       f"this run's detections are in {partial}", err=True)
+        else:
+            write_json(target, document)
     else:
-        click.echo(json_module.dumps(batch.to_json(), indent=1))
+        click.echo(json_module.dumps(document, indent=1))
     if profile:
-        click.echo(profile_text(batch.results), err=True)
+        click.echo(profile_text(batch.records), err=True)
     if batch.failures:
         click.echo(f"{len(batch.failures)} of {len(paths)} image(s) failed", err=True)
         sys.exit(batch.exit_status)

@@ -164,7 +164,7 @@ def detections_from_json(data: object, name: str = "<detections>",
     if not isinstance(data, dict) or not isinstance(data.get("images"), list):
         fail('expected an object with an "images" list', None)
     for key in data:
-        if key != "images":
+        if key not in ("images", "failed"):  # "failed": the images hmlv detect could not do
             fail(f"unknown key '{key}'", None, f'"{key}"')
     images = []
     seen: set[str] = set()
@@ -172,8 +172,8 @@ def detections_from_json(data: object, name: str = "<detections>",
         if not isinstance(raw, dict):
             fail(f"images[{i}] must be an object", i)
         for key in raw:
-            if key not in ("image", "detections"):
-                hint = did_you_mean(key, ["image", "detections"])
+            if key not in ("image", "model", "detections"):  # "model": chosen per image
+                hint = did_you_mean(key, ["image", "model", "detections"])
                 fail(f"images[{i}]: unknown key '{key}'{hint}", i, f'"{key}"')
         if not isinstance(raw.get("image"), str) or not raw["image"]:
             fail(f'images[{i}] needs a non-empty string "image"', i)

@@ -82,6 +82,9 @@ def test_cli_json_schema_annotation_and_failed_image(tmp_path):
     assert "broken.png" in result.output
     data = json.loads(out.read_text())
     assert [e["image"] for e in data["images"]] == images
+    # the failed image is listed with its error, not silently left out
+    assert [f["image"] for f in data["failed"]] == [str(broken)]
+    assert "broken.png" in data["failed"][0]["error"]
     manifest = load_model("synthetic").manifest
     floor = {}  # the interface floor of the layer that outputs each object (README: trains 0.4)
     for layer in manifest.layers:
@@ -91,7 +94,9 @@ def test_cli_json_schema_annotation_and_failed_image(tmp_path):
             if obj is not None:
                 floor[obj.label] = rule.min_probability
     for entry in data["images"]:
-        assert set(entry) == {"image", "detections"}
+        # no --model: the model is chosen per image, and the JSON says which
+        assert set(entry) == {"image", "model", "detections"}
+        assert entry["model"] == "synthetic"
         for d in entry["detections"]:
             assert set(d) == {"label", "bbox", "probability", "parts"}
             assert len(d["bbox"]) == 4 and all(isinstance(v, int) for v in d["bbox"])
