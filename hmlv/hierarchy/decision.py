@@ -45,12 +45,18 @@ class DecisionRule:
         ``inside`` also applies to candidates of different labels: one region holds one
         object, so a reading nested in a better one of another label (a cube read on a
         sphere's shading) loses to it.
+    resolution : float
+        Scores closer than this are equal: of two competing readings whose scores
+        differ by less, the better supported one (more layer-0 constants, then the
+        larger box) wins.  Where every reading's marginal saturates at nearly one
+        value, the last digits say nothing.  0: the higher score always wins.
     """
 
     tie: float = 0.0
     inside: float | None = None
     min_quality: float = 0.0
     inside_any_label: bool = False
+    resolution: float = 0.0
 
     def __post_init__(self) -> None:
         if self.tie < 0:
@@ -59,6 +65,8 @@ class DecisionRule:
             raise ConfigError(f"decision inside must lie in (0, 1], not {self.inside}")
         if not 0.0 <= self.min_quality <= 1.0:
             raise ConfigError(f"decision min_quality must lie in [0, 1], not {self.min_quality}")
+        if not 0.0 <= self.resolution < 1.0:
+            raise ConfigError(f"decision resolution must lie in [0, 1), not {self.resolution}")
 
 
 @dataclass(frozen=True)
@@ -189,10 +197,20 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     kept: list[Detection] = []
     for cand in order:
         rule = cand.rule or DecisionRule()
-        if all(iou(cand.bbox, k.bbox) < region_iou and not _shares(k, cand, share)
-               and not _nested(k, cand, rule.inside, rule.inside_any_label) for k in kept):
+        rivals = [k for k in kept
+                  if iou(cand.bbox, k.bbox) >= region_iou or _shares(k, cand, share)
+                  or _nested(k, cand, rule.inside, rule.inside_any_label)]
+        if not rivals:
             kept.append(cand)
+        elif rule.resolution and all(k.score - cand.score < rule.resolution
+                                     and _support(cand) > _support(k) for k in rivals):
+            kept = [k for k in kept if not any(k is r for r in rivals)] + [cand]
     return sorted(kept, key=lambda d: (-d.probability, -d.score))
+
+
+def _support(d: Detection) -> tuple[int, float]:
+    """How well a reading is supported: its layer-0 constants, then its box's area."""
+    return len(d.primitives), d.bbox[2] * d.bbox[3]
 
 
 def inside_fraction(a, b) -> float:

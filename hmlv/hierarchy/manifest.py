@@ -14,6 +14,7 @@ there with argument types the manifest can fill.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,6 +34,8 @@ __all__ = [
     "load_manifest",
     "default_model_dir",
     "resolve_model_dir",
+    "bundled_models",
+    "shadowing_folder",
 ]
 
 #: file name of the manifest inside a model directory
@@ -154,13 +157,39 @@ def default_model_dir() -> Path:
     return here.parents[2] / "mln_files"
 
 
+def bundled_models() -> list[str]:
+    """Names of the bundled models (folders of ``mln_files`` with a manifest), sorted."""
+    root = default_model_dir()
+    if not root.is_dir():
+        return []
+    return sorted(p.name for p in root.iterdir() if (p / MANIFEST_NAME).is_file())
+
+
+def _bare_name(model: str | Path) -> bool:
+    """Whether ``model`` is a bare name (``icub``), not a path (``./icub``, ``a/icub``)."""
+    if not isinstance(model, str):
+        return False
+    return bool(model) and "/" not in model and os.sep not in model and \
+        not model.startswith(".") and not Path(model).is_absolute()
+
+
 def resolve_model_dir(model: str | Path) -> Path:
-    """A model directory as given, or a bundled model's name (``"synthetic"``)."""
-    path = Path(model)
-    if path.is_dir() or path.is_absolute() or len(path.parts) > 1:
-        return path
-    bundled = default_model_dir() / path
-    return bundled if bundled.is_dir() else path
+    """A model directory as given, or a bundled model's name (``"synthetic"``).
+
+    A bare name that is a bundled model's always means the bundled model, even when
+    a folder of that name is in the working directory (:func:`shadowing_folder`
+    tells the caller, who can name the folder as ``./icub``).
+    """
+    if _bare_name(model) and model in bundled_models():
+        return default_model_dir() / model
+    return Path(model)
+
+
+def shadowing_folder(model: str | Path) -> Path | None:
+    """The local folder that a bundled model's bare name would have meant, if any."""
+    if _bare_name(model) and model in bundled_models() and Path(model).is_dir():
+        return Path(model)
+    return None
 
 
 def _span(path: Path, text: str, needle: str) -> SourceSpan:
@@ -190,7 +219,7 @@ _KEYS = {
                   "max_parts_per_region", "region_min_quality"},
     "soft_evidence": {"weight_bound"},
     "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality",
-                 "inside_any_label"},
+                 "inside_any_label", "resolution"},
     "kind": {"type", "predicate", "layer0", "prefix", "geometry"},
     "layer": {"file", "interface", "inputs", "evidence", "outputs"},
     "evidence": {"predicate", "routine"},
@@ -245,6 +274,11 @@ def load_manifest(model: str | Path) -> Manifest:
     """
     directory = resolve_model_dir(model)
     if not directory.is_dir():
+        if _bare_name(model):
+            names = bundled_models()
+            raise ModelError(f"unknown model '{model}'{did_you_mean(str(model), names)}: "
+                             f"no bundled model and no folder of that name; bundled models: "
+                             f"{', '.join(names)} (or auto, or a model folder)")
         raise ModelError(f"model directory '{model}' does not exist")
     path = directory / MANIFEST_NAME
     if not path.is_file():
@@ -357,7 +391,8 @@ def load_manifest(model: str | Path) -> Manifest:
             inside=None if decision.get("inside") is None else float(decision["inside"]),
             min_quality=float(decision.get("min_quality", 0.0)),
             inside_any_label=_flag(decision.get("inside_any_label", False),
-                                   "inside_any_label"))
+                                   "inside_any_label"),
+            resolution=float(decision.get("resolution", 0.0)))
     except (TypeError, ValueError) as error:
         message = getattr(error, "message", str(error))
         raise ModelError(f"bad decision entry: {message}", _span(path, text, "decision")

@@ -52,14 +52,13 @@ def _check(runs, *, precision: bool) -> None:
 
 
 def test_bundled_kinect_views_find_the_cube():
-    """Recall only: view-10 also fires on a small texture patch (see the xfail below)."""
     _check(_run(EXAMPLES), precision=False)
 
 
-@pytest.mark.xfail(reason="a small texture region (a sticker patch) with a corner L on it is "
-                          "taken for a second cube in some views; isTexture is hard layer-0 "
-                          "evidence, so texture_min_area does not filter it", strict=False)
 def test_bundled_kinect_views_invent_no_cube():
+    """view-10 also fired on a sticker patch with a corner L on it, 3e-5 above the whole
+    cube it lies in; the manifest's decision ``inside`` 0.9 and ``resolution`` 0.001 let
+    the two compete and the better supported whole cube win."""
     _check(_run(EXAMPLES), precision=True)
 
 
