@@ -71,7 +71,7 @@ def solve(layer, problem: LayerProblem, method: str, rng: np.random.Generator,
     from hmlv.ground.compile import compile_program
     from hmlv.infer.api import infer_network
 
-    if text or problem.evidence is None:
+    if text:
         from hmlv.lang.database import parse_db
 
         database = parse_db(db_text(problem), f"<{problem.layer.name}.db>")

@@ -8,6 +8,7 @@ constants it was made of, and the set of layer-0 constants under it.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,9 +67,31 @@ class Part:
     layer: int = 0
     quality: float = 1.0
 
+    @functools.cached_property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(x0, y0, x1, y1)``: the smallest and largest coordinates of the geometry's
+        points (computed once)."""
+        pts = np.asarray(self.geometry.points(), dtype=float).reshape(-1, 2)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+    @functools.cached_property
+    def box(self) -> tuple[float, float, float, float]:
+        """``(x, y, w, h)`` of the geometry (computed once; as :func:`bbox_of`)."""
+        x0, y0, x1, y1 = self.extent
+        return (x0, y0, x1 - x0, y1 - y0)
+
+    @functools.cached_property
+    def row(self) -> np.ndarray:
+        """The geometry as one row of :func:`hmlv.vision.routines.as_array` (computed
+        once; raises ``TypeError`` for a geometry without an array form)."""
+        from hmlv.vision.routines import as_array
+
+        return as_array([self.geometry])[0]
+
     def bbox(self) -> tuple[float, float, float, float]:
         """``(x, y, w, h)`` of the geometry."""
-        return bbox_of(self.geometry)
+        return self.box
 
 
 def compose_geometry(class_name: str, parts: list[vgeom.Geometry]) -> vgeom.Geometry:

@@ -87,11 +87,6 @@ class LayerProblem:
     layer : LayerSpec
     constants : dict
         Type name -> constant names, in order.
-    true_facts : dict
-        Predicate -> list of argument tuples that are true (hard evidence).
-    false_facts : dict
-        Predicate -> argument tuples that are false: one closing line for each hard
-        predicate without a true fact (so that it stays closed world).
     soft : list
         ``(predicate, args, weight)`` weighted ground unit clauses.
     candidates : dict
@@ -99,19 +94,34 @@ class LayerProblem:
         ``.db`` (read with ``-queryEvidence``).
     parts : dict
         Constant name -> :class:`Part` of the layer's inputs.
-    evidence : EvidenceArrays, optional
+    evidence : EvidenceArrays
         The hard evidence and the query atoms as arrays (what the grounder reads
-        unless the layers are kept as text).
+        unless the layers are kept as text); :attr:`true_facts` and
+        :attr:`false_facts` are its atoms by name.
     """
 
     layer: LayerSpec
     constants: dict[str, tuple[str, ...]]
-    true_facts: dict[str, list[tuple[str, ...]]]
-    false_facts: dict[str, list[tuple[str, ...]]]
     soft: list[tuple[str, tuple[str, ...], float]]
     candidates: dict[str, list[tuple[str, ...]]]
+    evidence: EvidenceArrays
     parts: dict[str, Part] = field(default_factory=dict)
-    evidence: EvidenceArrays | None = None
+
+    def _facts(self, truth: int) -> dict[str, list[tuple[str, ...]]]:
+        names = self.evidence.constants
+        return {pred: [tuple(names[c] for c in row) for row in codes.tolist()]
+                for pred, codes, t in self.evidence.blocks if t == truth}
+
+    @property
+    def true_facts(self) -> dict[str, list[tuple[str, ...]]]:
+        """Predicate -> argument tuples that are true (hard evidence), by name."""
+        return self._facts(TRUE)
+
+    @property
+    def false_facts(self) -> dict[str, list[tuple[str, ...]]]:
+        """Predicate -> argument tuples that are false: one closing line for each hard
+        predicate without a true fact (so that it stays closed world)."""
+        return self._facts(FALSE)
 
     @property
     def n_candidates(self) -> int:
@@ -214,18 +224,19 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
                 mask |= rule
         idx = np.argwhere(mask)
         cand_index[out.predicate] = idx
-        names = [[p.name for p in by_type[t]] for t in decl[out.predicate]]
-        candidates[out.predicate] = [tuple(names[k][i] for k, i in enumerate(row))
-                                     for row in idx.tolist()]
+        columns = [np.array([p.name for p in by_type[t]], dtype=object)[idx[:, k]].tolist()
+                   for k, t in enumerate(decl[out.predicate])]
+        candidates[out.predicate] = (list(zip(*columns, strict=True)) if columns
+                                     else [()] * len(idx))
 
     # the facts the candidates' clauses can mention (all of them for uncovered predicates)
-    true_facts: dict[str, list[tuple[str, ...]]] = {}
-    false_facts: dict[str, list[tuple[str, ...]]] = {}
     true_blocks: list[tuple[str, np.ndarray, int]] = []
     false_blocks: list[tuple[str, np.ndarray, int]] = []
+    done: set[str] = set()
     for pred in list(primitive_preds) + [s.predicate for s in layer.evidence]:
-        if pred in true_facts or pred in false_facts:
+        if pred in done:
             continue
+        done.add(pred)
         dense = holds[pred]
         if pred not in info.uncovered and pred not in primitive_preds:
             needed = np.zeros(dense.shape, dtype=bool)
@@ -234,14 +245,10 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
                 if rows is not None and len(rows):
                     needed[tuple(rows[:, p] for p in positions)] = True
             dense = dense & needed
-        names = [[p.name for p in by_type[t]] for t in decl[pred]]
         rows = np.argwhere(dense)
-        facts = [tuple(names[k][i] for k, i in enumerate(row)) for row in rows.tolist()]
-        if facts:
-            true_facts[pred] = facts
+        if len(rows):
             true_blocks.append((pred, codes_of(pred, rows), TRUE))
-        else:
-            false_facts[pred] = [tuple(constants[t][0] for t in decl[pred])]
+        else:  # the first constant of each type (a placeholder when the type is empty)
             false_blocks.append((pred, codes_of(pred, np.zeros((1, len(decl[pred])),
                                                                 dtype=np.int64)), FALSE))
     # a composite kind without parts: its placeholder joins the type through a 0-weight atom
@@ -254,5 +261,4 @@ def build_problem(manifest: Manifest, layer: LayerSpec, info: LayerModelInfo,
                     if len(rows)]
     evidence = EvidenceArrays(tuple(table), tuple(true_blocks + false_blocks + query_blocks))
     return LayerProblem(layer=layer, constants={t: tuple(c) for t, c in constants.items()},
-                        true_facts=true_facts, false_facts=false_facts, soft=soft,
-                        candidates=candidates, parts=all_parts, evidence=evidence)
+                        soft=soft, candidates=candidates, evidence=evidence, parts=all_parts)

@@ -26,8 +26,8 @@ from hmlv.hierarchy.interface import region_labels, select
 from hmlv.hierarchy.layerfiles import write_layer_files
 from hmlv.hierarchy.layermodel import LoadedModel
 from hmlv.hierarchy.options import DetectOptions
-from hmlv.hierarchy.parts import Part, UnionGeometry, bbox_of, compose_geometry
-from hmlv.hierarchy.problem import LayerProblem, build_problem
+from hmlv.hierarchy.parts import Part, compose_geometry
+from hmlv.hierarchy.problem import UNKNOWN, LayerProblem, build_problem
 from hmlv.hierarchy.routines import RoutineEvaluator
 
 __all__ = ["LayerReport", "HierarchyResult", "run_hierarchy", "primitive_parts"]
@@ -106,7 +106,9 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: DetectOptions
             write_layer_files(Path(options.keep_layers), f"{stem}{spec.name}", problem,
                               layer.text, marginals)
         atoms = [(pred, args) for pred, tuples in problem.candidates.items() for args in tuples]
-        probs = np.array([marginals.get(_text(pred, args), 0.0) for pred, args in atoms])
+        # the engine's marginals are keyed and ordered as the candidate atoms
+        probs = (np.fromiter(marginals.values(), dtype=np.float64, count=len(atoms))
+                 if atoms else np.zeros(0))
         groups = np.array([a[0] for a in atoms], dtype=object) if atoms else None
         outputs = {o.predicate: o for o in spec.outputs}
         quality = atom_quality(problem, parts_by_kind, tolerances)
@@ -138,7 +140,7 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: DetectOptions
                 propagated.append(part)
             obj = manifest.object_of(pred)
             if obj is not None:
-                box = bbox_of(UnionGeometry(tuple(c.geometry for c in children)))
+                box = _union_box([c.extent for c in children])
                 candidates.append(Detection(obj.label, box, float(p), tuple(args), prims,
                                             _text(pred, args), q, manifest.decision))
         t3 = time.perf_counter()
@@ -159,7 +161,6 @@ def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], to
     and the layer-0 primitives of the score's context kind; any other atom inherits
     the lowest quality of the parts it is made of (layer-0 primitives have 1).
     """
-    from hmlv.vision.routines import as_array
     from hmlv.vision.routines.quality import get_quality
 
     outputs = {o.predicate: o for o in problem.layer.outputs}
@@ -177,42 +178,67 @@ def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], to
                                  for args in tuples], dtype=np.float64))
             continue
         score = get_quality(spec.quality)
-        columns = [[problem.parts[args[k]].geometry for args in tuples]
-                   for k in range(len(tuples[0]))]
-        kinds = tuple(c[0].kind for c in columns)
+        columns = [[problem.parts[args[k]] for args in tuples] for k in range(len(tuples[0]))]
+        kinds = tuple(c[0].geometry.kind for c in columns)
         if kinds != score.arg_kinds:
             raise ConfigError(f"part quality '{spec.quality}' grades atoms over "
                               f"({', '.join(score.arg_kinds)}), not the "
                               f"({', '.join(kinds)}) of '{pred}'")
-        context = [p.geometry for parts in parts_by_kind.values() for p in parts
+        context = [p for parts in parts_by_kind.values() for p in parts
                    if p.layer == 0 and p.geometry.kind == score.context]
-        ctx = as_array(context) if context else np.zeros((0, 4))
-        out.append(np.clip(np.asarray(score.func([as_array(c) for c in columns], ctx,
+        ctx = _rows(context) if context else np.zeros((0, 4))
+        out.append(np.clip(np.asarray(score.func([_rows(c) for c in columns], ctx,
                                                  tolerances), dtype=np.float64), 0.0, 1.0))
     return np.concatenate(out) if out else np.zeros(0)
 
 
 def atom_regions(problem: LayerProblem, atoms: list[tuple[str, tuple]], cell: float
                  ) -> np.ndarray:
-    """Region label of every candidate atom: the ``cell``-pixel grid cell of its box centre.
+    """Region label of every atom of ``atoms``: the ``cell``-pixel grid cell of its box
+    centre.
 
     An atom's box is the bounding box of its arguments' boxes (each part's box is
-    computed once).
+    computed once, :attr:`~hmlv.hierarchy.parts.Part.box`).  For all the candidate
+    atoms of the layer, in order (as the runner asks), the arguments are taken from the
+    layer's evidence arrays.
     """
-    boxes: dict[str, np.ndarray] = {}
+    evidence = problem.evidence
+    names = evidence.constants
+    corners = np.full((len(names), 4), np.nan)
+    for code, name in enumerate(names):
+        part = problem.parts.get(name)
+        if part is not None:
+            x, y, w, h = part.box
+            corners[code] = (x, y, x + w, y + h)
+    if len(atoms) == problem.n_candidates:
+        groups = [codes for _, codes, truth in evidence.blocks if truth == UNKNOWN]
+    else:
+        code_of = {name: code for code, name in enumerate(names)}
+        groups = [np.array([[code_of[a] for a in args]], dtype=np.int64) for _, args in atoms]
+    boxes = [np.zeros((0, 4))]
+    for codes in groups:
+        c = corners[codes]                              # (atoms, arity, 4)
+        lo = np.nanmin(c[:, :, :2], axis=1)
+        hi = np.nanmax(c[:, :, 2:], axis=1)
+        boxes.append(np.hstack([lo, hi - lo]))
+    return region_labels(np.vstack(boxes), cell)
 
-    def corners(name: str) -> np.ndarray:
-        if name not in boxes:
-            x, y, w, h = bbox_of(problem.parts[name].geometry)
-            boxes[name] = np.array([x, y, x + w, y + h])
-        return boxes[name]
 
-    out = np.zeros((len(atoms), 4))
-    for i, (_, args) in enumerate(atoms):
-        c = np.array([corners(a) for a in args]).reshape(-1, 4)
-        lo, hi = c[:, :2].min(axis=0), c[:, 2:].max(axis=0)
-        out[i] = (lo[0], lo[1], hi[0] - lo[0], hi[1] - lo[1])
-    return region_labels(out, cell)
+def _rows(parts: list[Part]) -> np.ndarray:
+    """The parts' geometries as :func:`hmlv.vision.routines.as_array` rows (each computed
+    once per part)."""
+    return np.array([p.row for p in parts], dtype=np.float64)
+
+
+def _union_box(extents: list[tuple[float, float, float, float]]
+               ) -> tuple[float, float, float, float]:
+    """``(x, y, w, h)`` of the union of geometries with these extents (as
+    :func:`~hmlv.hierarchy.parts.bbox_of` of their union)."""
+    x0 = min(e[0] for e in extents)
+    y0 = min(e[1] for e in extents)
+    x1 = max(e[2] for e in extents)
+    y1 = max(e[3] for e in extents)
+    return (x0, y0, x1 - x0, y1 - y0)
 
 
 def _text(pred: str, args) -> str:
