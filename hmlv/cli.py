@@ -436,10 +436,16 @@ def evaluate_command(truth_path, detections_path, threshold, as_json):
               default="docs/results.md", show_default=True,
               help="With NAME 'all': the markdown report to write.")
 @click.option("--time-limit", type=float, default=None,
-              help="Seconds an image may take before it is given up [default: 60, quick 15].")
+              help="Seconds an image may take before it is given up [default: 60, quick 15; "
+                   "serial runs only].")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Worker processes detecting each data set (as hmlv detect -j; the timing "
+                   "experiment stays serial).")
+@_scheduler_option
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @handle_errors
-def experiment_command(name, out_dir, quick, seed, results_path, time_limit, quiet):
+def experiment_command(name, out_dir, quick, seed, results_path, time_limit, jobs, scheduler,
+                       quiet):
     """Reproduce a thesis experiment (noise, incompleteness, views, timing, texture,
     weights) or 'all' of them, beside the thesis's published numbers."""
     from tqdm import tqdm
@@ -456,7 +462,7 @@ def experiment_command(name, out_dir, quick, seed, results_path, time_limit, qui
         bar.refresh()
 
     options = ExperimentOptions(out_dir, quick=quick, seed=seed, progress=progress,
-                                time_limit=time_limit)
+                                time_limit=time_limit, jobs=jobs, scheduler=scheduler)
     try:
         if name == "all":
             results, failures = run_all(options, results_path,

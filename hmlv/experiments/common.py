@@ -44,7 +44,12 @@ class ExperimentOptions:
         Called with ``(done, total)`` as images are processed.
     time_limit : float, optional
         Seconds one image may take before it is given up (counted as nothing detected
-        and reported); default 60 s, 15 s at the quick size.
+        and reported); default 60 s, 15 s at the quick size.  Serial runs only.
+    jobs : int
+        Worker processes detecting the images of a set (``-j``); 1: one at a time, in
+        forked children under the time limit.
+    scheduler : str, optional
+        A Dask scheduler's address (``--scheduler``): the sets are detected there.
     """
 
     out: Path
@@ -52,6 +57,8 @@ class ExperimentOptions:
     seed: int = 1
     progress: Callable[[int, int], None] | None = field(default=None, compare=False)
     time_limit: float | None = None
+    jobs: int = 1
+    scheduler: str | None = None
 
     @property
     def image_time_limit(self) -> float:
@@ -66,6 +73,8 @@ class ExperimentOptions:
             raise ConfigError(f"the seed must be non-negative, not {self.seed}")
         if self.time_limit is not None and self.time_limit <= 0:
             raise ConfigError(f"the time limit must be positive, not {self.time_limit}")
+        if self.jobs < 1:
+            raise ConfigError(f"-j must be at least 1, not {self.jobs}")
 
 
 @dataclass
@@ -197,7 +206,8 @@ class ImageTimeout(HmlvError):
 
 def detect_set(folder: Path, truth, model, options, progress: Progress | None = None,
                detect_one: Callable | None = None,
-               time_limit: float | None = IMAGE_TIME_LIMIT) -> DetectRun:
+               time_limit: float | None = IMAGE_TIME_LIMIT, jobs: int = 1,
+               scheduler: str | None = None) -> DetectRun:
     """Run the hierarchy on every image of ``truth`` (files in ``folder``).
 
     Parameters
@@ -223,6 +233,9 @@ def detect_set(folder: Path, truth, model, options, progress: Progress | None = 
     """
     from hmlv.hierarchy.api import detect
 
+    if jobs > 1 or scheduler is not None:
+        return _detect_set_parallel(folder, truth, model, options, progress, detect_one, jobs,
+                                    scheduler)
     images, seconds, failures = [], [], []
     for entry in truth.images:
         path = folder / entry.image
@@ -244,6 +257,42 @@ def detect_set(folder: Path, truth, model, options, progress: Progress | None = 
         seconds.append(time.perf_counter() - start)
         if progress is not None:
             progress.step()
+    return DetectRun(DetectionSet(tuple(images), str(folder)), seconds, failures)
+
+
+class _EntryDetector:
+    """An experiment's own ``detect_one(path, entry)`` as a batch detector."""
+
+    def __init__(self, detect_one: Callable, entries: dict) -> None:
+        self.detect_one = detect_one
+        self.entries = entries
+
+    def __call__(self, image, layer0=None, pixels=None):
+        return self.detect_one(Path(image), self.entries[image])
+
+
+def _detect_set_parallel(folder: Path, truth, model, options, progress, detect_one, jobs: int,
+                         scheduler) -> DetectRun:
+    """:func:`detect_set` on a process pool or a Dask cluster (one detector per worker)."""
+    from hmlv.hierarchy.api import Detector
+    from hmlv.hierarchy.batch import run_batch
+
+    paths = [str(folder / entry.image) for entry in truth.images]
+    if detect_one is not None:
+        detector = _EntryDetector(detect_one, dict(zip(paths, truth.images, strict=True)))
+    else:
+        detector = Detector(model, options)
+    batch = run_batch(paths, detector, jobs=jobs, scheduler=scheduler,
+                      on_record=lambda _record: progress.step() if progress else None)
+    images, seconds, failures = [], [], []
+    for entry, record in zip(truth.images, batch.records, strict=True):
+        if record.ok:
+            found = detections_from_json({"images": [record.entry]}).images[0]
+            images.append(DetectionImage(entry.image, found.detections))
+        else:
+            failures.append((entry.image, record.error.splitlines()[0]))
+            images.append(DetectionImage(entry.image, ()))
+        seconds.append(float(record.timings.get("total", 0.0)))
     return DetectRun(DetectionSet(tuple(images), str(folder)), seconds, failures)
 
 

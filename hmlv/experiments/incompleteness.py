@@ -169,7 +169,8 @@ def run_incompleteness(options: ExperimentOptions,
                     return detect_with_evidence(pixels, l0, model, opts)
 
                 run = detect_set(folder, truth, model, opts, progress, detect_one=one,
-                                 time_limit=options.image_time_limit)
+                                 time_limit=options.image_time_limit,
+                                 jobs=options.jobs, scheduler=options.scheduler)
                 c = run.evaluate(truth).overall
                 rows.append([method, av, fraction, len(truth.images), c.n_truth, kept, c.tp,
                              c.fp, c.fn, c.precision, c.recall,

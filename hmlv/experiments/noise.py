@@ -92,7 +92,8 @@ def run_noise(options: ExperimentOptions, size: NoiseSize | None = None) -> Expe
             run = detect_set(folder, truth, model,
                              DetectOptions(active_vision=av, method=method, seed=options.seed,
                                            looks=LOOKS, rois=RoiOptions(primitives=True)),
-                             progress, time_limit=options.image_time_limit)
+                             progress, time_limit=options.image_time_limit,
+                             jobs=options.jobs, scheduler=options.scheduler)
             ev = run.evaluate(truth)
             c = ev.overall
             rows.append([method, av, level, len(truth.images), c.n_truth, c.tp, c.fp, c.fn,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -132,8 +133,7 @@ def run_all(options: ExperimentOptions, results_path: str | Path | None = None,
     for name in names or experiment_names():
         if on_start is not None:
             on_start(name)
-        sub = ExperimentOptions(options.out / name, options.quick, options.seed, options.progress,
-                                options.time_limit)
+        sub = dataclasses.replace(options, out=options.out / name)
         try:
             results.append(run_experiment(name, sub))
         except ConfigError as error:

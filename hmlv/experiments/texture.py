@@ -112,7 +112,8 @@ def run_texture(options: ExperimentOptions, size: TextureSize | None = None) -> 
             def one(path, entry, model=model, preset=BASELINE_PRESETS[dataset]):
                 return detect_texture_baseline(path, preset, model, seed=options.seed)
         run = detect_set(folder, truth, model, DetectOptions(seed=options.seed), progress,
-                         detect_one=one, time_limit=options.image_time_limit)
+                         detect_one=one, time_limit=options.image_time_limit,
+                         jobs=options.jobs, scheduler=options.scheduler)
         ev = run.evaluate(truth)
         c = ev.by_class.get(COUNTED[dataset], Counts()) if dataset in COUNTED else ev.overall
         tp_, tr_ = TABLE_4_8[(dataset, system)]

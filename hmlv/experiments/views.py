@@ -42,7 +42,8 @@ def run_views(options: ExperimentOptions, n_scenes: int | None = None) -> Experi
     model = load_model("icub")
     progress = Progress(len(truth.images), options.progress)
     run = detect_set(folder, truth, model, DetectOptions(method="bp", seed=options.seed),
-                     progress, time_limit=options.image_time_limit)
+                     progress, time_limit=options.image_time_limit,
+                     jobs=options.jobs, scheduler=options.scheduler)
     ev = run.evaluate(truth)
     rows = []
     for label in ("cube", "sphere"):

@@ -120,7 +120,8 @@ def run_weights(options: ExperimentOptions, size: WeightsSize | None = None) -> 
             for av in (False, True):
                 run = detect_set(folder, truth, model,
                                  DetectOptions(active_vision=av, seed=options.seed), progress,
-                                 time_limit=options.image_time_limit)
+                                 time_limit=options.image_time_limit,
+                                 jobs=options.jobs, scheduler=options.scheduler)
                 c = run.evaluate(truth).overall
                 tp_, tr_ = thesis[av][method]
                 rows.append([table, noise, method, av, len(truth.images), c.n_truth, c.tp, c.fp,
