@@ -218,8 +218,10 @@ def detect(image, model: str | os.PathLike | LoadedModel | Detector = DEFAULT_MO
     image : str, path-like or ndarray
         An image file, or a ``uint8`` array.
     model : str, path-like, LoadedModel or Detector
-        A model directory (``mln_files/synthetic``) or a bundled model's name; or a
-        :class:`Detector` made once for many images (its options are used).
+        A model directory (``mln_files/synthetic``), a bundled model's name, or
+        ``"auto"`` (the bundled model that fits the picture,
+        :mod:`hmlv.hierarchy.choose`); or a :class:`Detector` made once for many
+        images (its options are used).
     options : DetectOptions, optional
         Settings; or give its fields as keywords (``active_vision=False``).
     layer0 : Layer0, optional
@@ -252,4 +254,8 @@ def detect(image, model: str | os.PathLike | LoadedModel | Detector = DEFAULT_MO
         if options is not None or kwargs:
             raise ConfigError("a Detector brings its own options")
         return model(image, layer0)
+    if isinstance(model, str) and model == "auto":
+        from hmlv.hierarchy.choose import AutoDetector
+
+        return AutoDetector(options or DetectOptions(**kwargs))(image, layer0)
     return Detector(model, options or DetectOptions(**kwargs))(image, layer0)

@@ -25,7 +25,7 @@ from hmlv.hierarchy.options import DetectOptions
 
 __all__ = ["IMAGE_SUFFIXES", "collect_images", "ImageRecord", "BatchResult", "run_batch",
            "write_json", "profile_text", "annotated_image", "detect_record",
-           "available_cores", "read_records"]
+           "available_cores", "read_records", "finished_records"]
 
 #: file suffixes taken from a directory argument
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm")
@@ -202,13 +202,24 @@ def _pool_records(todo: list[tuple[int, str]], detector, jobs: int, annotate_dir
                              initargs=(detector,)) as pool:
         futures = {pool.submit(_pool_task, i, image, annotate_dir): (i, image)
                    for i, image in todo}
-        for future in as_completed(futures):
-            i, image = futures[future]
-            try:
-                yield future.result()
-            except Exception as error:  # noqa: BLE001 - a worker died on this image
-                yield ImageRecord(i, image, None,
-                                  f"detection failed: {type(error).__name__}: {error}", 1)
+        yield from finished_records(as_completed(futures), futures)
+
+
+def finished_records(done: Iterable, futures: dict) -> Iterator[ImageRecord]:
+    """The record of each future of ``done`` as it comes (``futures`` maps each future to
+    its ``(index, image)``); a future that raised (its worker died) gives a failed
+    record.  A future with a ``release`` method (Dask) is released once read."""
+    for future in done:
+        i, image = futures[future]
+        try:
+            record = future.result()
+        except Exception as error:  # noqa: BLE001 - a worker died on this image
+            record = ImageRecord(i, image, None,
+                                 f"detection failed: {type(error).__name__}: {error}", 1)
+        yield record
+        release = getattr(future, "release", None)
+        if release is not None:
+            release()
 
 
 def read_records(lines: Iterable[str], images: list[str]) -> dict[int, ImageRecord]:

@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 
 from hmlv.errors import ConfigError
-from hmlv.hierarchy.batch import ImageRecord, detect_record
+from hmlv.hierarchy.batch import ImageRecord, detect_record, finished_records
 
 __all__ = ["dask_records", "DetectorPlugin"]
 
@@ -77,14 +77,7 @@ def dask_records(todo: list[tuple[int, str]], detector, scheduler, annotate_dir=
         client.register_plugin(DetectorPlugin(detector), name=name)
         futures = {client.submit(_task, name, i, image, annotate_dir, pure=False): (i, image)
                    for i, image in todo}
-        for future in as_completed(futures):
-            i, image = futures[future]
-            try:
-                yield future.result()
-            except Exception as error:  # noqa: BLE001 - a worker died on this image
-                yield ImageRecord(i, image, None,
-                                  f"detection failed: {type(error).__name__}: {error}", 1)
-            future.release()
+        yield from finished_records(as_completed(futures), futures)
     finally:
         if own:
             client.close()
