@@ -15,8 +15,9 @@ rendered iCub views (``hmlv render --set icub -n 20``; needs povray), then for e
   less affected by other work on a shared machine than wall time).
 
 The serial runs use the detector made once per batch; the pools and the cluster get it
-once per worker.  Start-up (forking the workers, starting the cluster) is included in the
-parallel figures, as a user sees it.
+once per worker.  Forking the pool's workers is included in its figure; the cluster is
+started once and its workers first detect four images (compiling their kernels, which a
+long-lived cluster does once), then the timed run sends the detector again.
 
 Usage::
 
@@ -108,6 +109,8 @@ def bench_set(name: str, folder: Path, model: str, cluster) -> None:
     print(f"  -j 2: {n / wall2:7.2f} images/s  x{wall1 / wall2:.2f} of -j 1"
           f"{'' if same else '  (JSON DIFFERS from -j 1)'}")
     if cluster is not None:
+        # the workers compile their kernels on their first images, once per cluster
+        run(images[:4], detector, scheduler=cluster.scheduler_address)
         wall3, _, clustered = run(images, detector, scheduler=cluster.scheduler_address)
         same = json.dumps(clustered.to_json()) == reference
         print(f"  LocalCluster (2 workers): {n / wall3:7.2f} images/s  x{wall1 / wall3:.2f} of "

@@ -349,6 +349,10 @@ def detect_command(images, model, no_active_vision, av_rounds, looks, roi_primit
 
     if resume and not jsonl_path:
         raise ConfigError("--resume needs --jsonl FILE (the log to resume)")
+    if jsonl_path and not resume and Path(jsonl_path).is_file() and \
+            Path(jsonl_path).stat().st_size:
+        raise ConfigError(f"'{jsonl_path}' holds the log of an earlier run: give --resume to "
+                          f"go on with it, or remove it to start again")
     shadow = shadowing_folder(model)
     if shadow is not None:
         click.echo(f"warning: the folder '{shadow}' has the name of a bundled model; "

@@ -198,11 +198,14 @@ def _pool_records(todo: list[tuple[int, str]], detector, jobs: int, annotate_dir
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
     if hasattr(detector, "prepare"):
         detector.prepare()  # every model of an auto detector, before the workers start
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker,
-                             initargs=(detector,)) as pool:
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker,
+                               initargs=(detector,))
+    try:
         futures = {pool.submit(_pool_task, i, image, annotate_dir): (i, image)
                    for i, image in todo}
         yield from finished_records(as_completed(futures), futures)
+    finally:  # interrupted: the images not started are dropped, not waited for
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def finished_records(done: Iterable, futures: dict) -> Iterator[ImageRecord]:

@@ -164,9 +164,9 @@ def test_killed_run_resumes_to_the_json_of_an_uninterrupted_one(generated, seria
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                cwd=REPO, start_new_session=True)
     try:
-        # wait (without a time bound on the outcome) until a few lines are there, then kill
+        # wait (without a time bound on the outcome) until half the images are done, then kill
         while process.poll() is None:
-            if log.is_file() and log.read_bytes().count(b"\n") >= 5:
+            if log.is_file() and log.read_bytes().count(b"\n") >= 50:
                 break
             time.sleep(0.05)
         if process.poll() is None:
@@ -175,7 +175,7 @@ def test_killed_run_resumes_to_the_json_of_an_uninterrupted_one(generated, seria
         process.wait()
     before = log.read_bytes()
     done = before.count(b"\n")
-    assert done >= 5
+    assert done >= 50
     out = tmp_path / "resumed.json"
     code, output = _detect([str(generated), "-j", "2", "--jsonl", str(log), "--resume",
                             "--json", str(out)])
@@ -188,9 +188,14 @@ def test_killed_run_resumes_to_the_json_of_an_uninterrupted_one(generated, seria
     assert sorted(indices) == list(range(100))         # each image once: only the rest ran
 
 
-def test_resume_needs_a_log():
+def test_resume_needs_a_log_and_a_log_is_not_overwritten_without_it(tmp_path):
     code, output = _detect(["x.png", "--resume"])
     assert code == 2 and "--resume needs --jsonl" in output
+    log = tmp_path / "run.jsonl"
+    log.write_text('{"index":0,"image":"x.png"}\n')
+    code, output = _detect(["x.png", "--jsonl", str(log)])
+    assert code == 2 and "give --resume" in output
+    assert log.read_text() == '{"index":0,"image":"x.png"}\n'
 
 
 def test_no_db_text_is_parsed_without_keep_layers_and_the_preset_loads_once(monkeypatch,
