@@ -101,12 +101,14 @@ def _palette(smooth: np.ndarray) -> tuple[float, int]:
     and surface texture leave, and what a drawing's sharp strokes (a few blended
     pixels along each) hardly have.
     """
-    q = (smooth // 16).astype(np.int32)
-    key = (q[..., 0] * 256 + q[..., 1] * 16 + q[..., 2]).ravel()
+    import cv2
+
+    q = (smooth >> 4).astype(np.int32)
+    key = ((q[..., 0] << 8) | (q[..., 1] << 4) | q[..., 2]).ravel()
     counts = np.bincount(key, minlength=4096)
-    flat = smooth.reshape(-1, 3).astype(np.int16)
-    centre = flat[key == int(np.argmax(counts))].mean(axis=0)
-    diff = np.abs(flat - centre).max(axis=1)
+    background = smooth.reshape(-1, 3)[key == int(np.argmax(counts))]
+    centre = np.round(background.mean(axis=0)).astype(np.uint8)
+    diff = cv2.absdiff(smooth, np.full_like(smooth, centre)).max(axis=2)
     between = (diff > _NEAR_LEVELS) & (diff <= _INK_LEVELS)
     return float(between.mean()), int((counts >= _DOMINANT_SHARE * key.size).sum())
 
@@ -124,23 +126,28 @@ def _patchwork(smooth: np.ndarray) -> tuple[float, int, int]:
     side = max(3, int(round(min(smooth.shape[:2]) / 80)) | 1)
     n_patch, patch = cv2.connectedComponents(mask, connectivity=4)
     joined = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_RECT, (side, side)))
-    n_blob, blob = cv2.connectedComponents(joined, connectivity=8)
+    _, blob = cv2.connectedComponents(joined, connectivity=8)
     min_patch = max(8, smooth.shape[0] * smooth.shape[1] // 20000)
-    areas = np.bincount(patch.ravel(), minlength=n_patch)
-    hue_bin = (hsv[..., 0].astype(np.int32) * 12) // 180
+    ids = patch[sat]
+    areas = np.bincount(ids, minlength=n_patch)
+    # every patch lies in one blob (the blobs are the dilated patches)
+    blob_of = np.zeros(n_patch, dtype=np.int64)
+    blob_of[ids] = blob[sat]
+    # the hue (30-degree bin) of each patch, by its most common one
+    hue_bin = (hsv[..., 0][sat].astype(np.int64) * 12) // 180
+    hue_of = np.bincount(ids * 12 + hue_bin, minlength=n_patch * 12).reshape(n_patch, 12)
+    hue_of = hue_of.argmax(axis=1)
+    kept = np.flatnonzero(areas >= min_patch)
+    kept = kept[kept > 0]
     best_patches, best_hues = 0, 0
-    for b in range(1, n_blob):
-        inside = (blob == b) & sat
-        ids = np.unique(patch[inside])
-        ids = ids[(ids > 0) & (areas[ids] >= min_patch)]
-        if len(ids) < 2:
-            best_patches = max(best_patches, len(ids))
+    for b in np.unique(blob_of[kept]).tolist():
+        members = kept[blob_of[kept] == b]
+        n_hues = len(np.unique(hue_of[members])) if len(members) >= 2 else 0
+        if len(members) < 2:
+            best_patches = max(best_patches, len(members))
             continue
-        # the hue (30-degree bin) of each patch, by its most common one
-        n_hues = len({int(np.bincount(hue_bin[patch == i], minlength=12).argmax())
-                      for i in ids})
-        if len(ids) * n_hues > best_patches * best_hues:
-            best_patches, best_hues = len(ids), n_hues
+        if len(members) * n_hues > best_patches * best_hues:
+            best_patches, best_hues = len(members), n_hues
     return share, best_patches, best_hues
 
 
