@@ -54,7 +54,7 @@ def test_every_flag_of_alchemys_usage_text_is_in_the_table():
 def test_issue_flags_are_accepted(files, tmp_path, name):
     kind = LEARNWTS_TABLE[name].kind
     special = {"infer": ["-ms -maxSteps 20"], "l": [str(files / "list.txt")],
-               "cw": ["Cancer"], "ow": ["Cancer"], "memLimit": ["100000"]}
+               "cw": ["Cancer"], "ow": ["Cancer"], "memLimit": ["8000000"]}
     value = special.get(name, {"int": ["5"], "float": ["0.5"], "str": ["x"]}.get(kind, []))
     res = _run(files, tmp_path / "out.mln", "-t", str(files / "train.db"), "-g", "--quiet",
                f"-{name}", *value)
