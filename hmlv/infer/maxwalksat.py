@@ -44,7 +44,6 @@ import numpy as np
 
 from hmlv.errors import ConfigError
 from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _sat_kernels as K
 from hmlv.infer._sat_common import (
     SatArrays,
     Workspace,
@@ -127,6 +126,8 @@ def _walk_try(a: SatArrays, ws: Workspace, o: Options, rs: np.ndarray, target: f
               cost_alive: np.ndarray, flips: int, total: int,
               progress: Callable[[int, int], None] | None, heuristic: int | None = None) -> int:
     """Walk from ``ws.x`` until the target or ``o.max_steps`` flips; returns ``flips`` so far."""
+    from hmlv.infer import _sat_kernels as K
+
     heuristic = o.heuristic if heuristic is None else heuristic
     ws.init_search(a, a.w_abs, a.hard, cost_alive)
     K.start_try(o.tabu_length, ws.changed, ws.st)
@@ -150,6 +151,8 @@ def _satisfy_hard_first(a: SatArrays, ws: Workspace, o: Options, rs: np.ndarray,
     The low state of the whole run (``ws.low``, ``fs[FS_LOW]``) is kept aside
     meanwhile, since the hard-only costs are not comparable with it.
     """
+    from hmlv.infer import _sat_kernels as K
+
     K.finish_low(ws.x, ws.low, ws.flip_log, ws.st)
     saved_low = ws.low.copy()
     saved_cost = ws.fs[K.FS_LOW]
@@ -173,6 +176,8 @@ def propagate_hard(a: SatArrays, ws: Workspace) -> int:
     """
     if not a.hard.any():
         return 0
+    from hmlv.infer import _sat_kernels as K
+
     ok = K.unit_propagate(a.lit_ptr, a.lits, a.occ_ptr, a.occ, a.sign, a.hard, ws.fixed,
                           ws.satfix, ws.nff, a.block_of, a.block_ptr, a.block_vars, ws.bnff,
                           ws.bft, ws.queue, ws.qc)
@@ -197,6 +202,8 @@ def solve(a: SatArrays, ws: Workspace, options: Options, rs: np.ndarray, *,
     the target)``.  With ``keep_fixed`` the atoms fixed in ``ws.fixed`` (see
     :func:`propagate_hard`) keep their values; otherwise every atom is free.
     """
+    from hmlv.infer import _sat_kernels as K
+
     if alive is None:
         alive = np.ones(a.n_clauses, dtype=bool)
     o = options

@@ -23,7 +23,11 @@ Hard clauses that MaxWalkSAT cannot satisfy raise
 early once the time is used up and sampling stops then too (after at least one
 sample), as in Alchemy; the result then depends on the machine's speed.
 
-The loops run in numba (:mod:`hmlv.infer._sat_kernels`).
+The loops run in numba (:mod:`hmlv.infer._sat_kernels`).  Small networks
+without hard clauses and blocks take a numpy path instead
+(:mod:`hmlv.infer._mcsat_numpy`: the same kept clauses, a Gibbs sweep on the
+slice instead of SampleSAT, several chains), since there numba's start-up
+costs more than the whole run; ``engine`` chooses.
 """
 
 from __future__ import annotations
@@ -36,7 +40,6 @@ import numpy as np
 
 from hmlv.errors import ConfigError, InferenceError
 from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _sat_kernels as K
 from hmlv.infer import maxwalksat, samplesat
 from hmlv.infer._sat_common import (
     Workspace,
@@ -83,6 +86,10 @@ class Options:
         Tries of the initial MaxWalkSAT [``-tries``, 1].
     init_heuristic : int
         Heuristic of the initial MaxWalkSAT [``-heuristic``, 2 (tabu)].
+    engine : str
+        ``"numba"`` (SampleSAT kernels), ``"numpy"`` (networks without hard
+        clauses or blocks only) or ``"auto"``: numpy when
+        :func:`hmlv.infer._mcsat_numpy.eligible` holds, else numba.
     """
 
     burn_in: int = 100
@@ -96,8 +103,11 @@ class Options:
     mws_max_steps: int = 1_000_000
     mws_tries: int = 1
     init_heuristic: int = 2
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.engine not in ("auto", "numba", "numpy"):
+            raise ConfigError(f"engine must be 'auto', 'numba' or 'numpy', got {self.engine!r}")
         if self.burn_in < 0:
             raise ConfigError(f"burn_in must be >= 0, got {self.burn_in}")
         if self.max_steps < 1:
@@ -157,6 +167,10 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
     check_queries(network, queries)
     t0 = time.perf_counter()
     a = prepare(network)
+    if _use_numpy(a, o.engine):
+        return _run_numpy(network, a, o, rng, progress, t0)
+    from hmlv.infer import _sat_kernels as K
+
     ws = Workspace(a)
     rs = seed_state(rng)
 
@@ -223,4 +237,43 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
         extra={"burn_in": burned, "samplesat_failures": failures,
                "unit_propagation_conflicts": int(ws.stats[1]), "init_flips": init_flips,
                "samplesat_flips": int(ws.stats[2]), "hard_weight": a.hard_weight},
+    )
+
+
+def _use_numpy(a, engine: str) -> bool:
+    from hmlv.infer import _mcsat_numpy
+
+    if engine == "numpy":
+        if a.hard.any() or a.block_ptr.shape[0] > 1:
+            raise ConfigError("MC-SAT's numpy engine takes networks without hard clauses "
+                              "and blocks only")
+        return True
+    return engine == "auto" and _mcsat_numpy.eligible(a)
+
+
+def _run_numpy(network: GroundNetwork, a, o: Options, rng: np.random.Generator,
+               progress, t0: float) -> InferenceResult:
+    """:func:`run` by :mod:`hmlv.infer._mcsat_numpy`."""
+    from hmlv.infer import _mcsat_numpy
+
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    t_init = time.perf_counter()
+    out = _mcsat_numpy.sample(a, formula_arrays(network), o.burn_in, o.max_steps,
+                              o.max_seconds, rng, progress)
+    t_end = time.perf_counter()
+    samples = out["samples"]
+    return InferenceResult(
+        method="mcsat",
+        marginals=out["counts"] / samples,
+        state=out["state"],
+        converged=samples == o.max_steps,
+        n_iter=samples,
+        message=(f"MC-SAT (numpy, {out['chains']} chains): {out['burned']} burn-in steps "
+                 f"each, {samples} samples"),
+        timings={"init": t_init - t0, "infer": t_end - t_init},
+        formula_probabilities=tuple((out["f_counts"] / samples).tolist()),
+        extra={"burn_in": out["burned"], "samplesat_failures": 0,
+               "unit_propagation_conflicts": 0, "init_flips": 0, "samplesat_flips": 0,
+               "hard_weight": a.hard_weight, "engine": "numpy", "chains": out["chains"]},
     )

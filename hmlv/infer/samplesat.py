@@ -35,7 +35,6 @@ import numpy as np
 
 from hmlv.errors import ConfigError
 from hmlv.ground.network import GroundNetwork
-from hmlv.infer import _sat_kernels as K
 from hmlv.infer._sat_common import Workspace, check_queries, prepare, seed_state
 from hmlv.infer.result import InferenceResult
 
@@ -127,6 +126,8 @@ def sample(network: GroundNetwork, options: Options | None, rng: np.random.Gener
     rs = seed_state(rng)
     out = np.zeros((n, a.n_vars), dtype=np.int8)
     if a.n_vars:
+        from hmlv.infer import _sat_kernels as K
+
         K.samplesat_draws(n, out, mask, *ws.samplesat_args(a, rs, options))
     return out, int(ws.stats[0])
 
