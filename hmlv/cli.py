@@ -306,17 +306,31 @@ def _progress_bar(quiet: bool):
     """A tqdm bar on stderr that appears only for runs over about a second."""
     if quiet:
         return None, None
-    from tqdm import tqdm
+    import time
 
-    bar = tqdm(total=0, file=sys.stderr, delay=1.0, leave=False, unit="step")
+    # tqdm (and its multiprocessing lock) is imported only once a run passes a second
+    start = time.monotonic()
+    holder = []
+
+    class _Bar:
+        def close(self) -> None:
+            if holder:
+                holder[0].close()
 
     def progress(done: int, total: int) -> None:
+        if not holder:
+            if time.monotonic() - start < 1.0:
+                return
+            from tqdm import tqdm
+
+            holder.append(tqdm(total=total, file=sys.stderr, leave=False, unit="step"))
+        bar = holder[0]
         if bar.total != total:
             bar.total = total
         bar.n = done
         bar.refresh()
 
-    return bar, progress
+    return _Bar(), progress
 
 
 def _echo_notes(command: str, notes) -> None:

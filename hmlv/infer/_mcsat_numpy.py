@@ -40,12 +40,15 @@ from hmlv.infer._sat_common import SatArrays
 __all__ = ["CHAINS", "MAX_LITERALS", "eligible", "sample"]
 
 CHAINS = 10
-# Literal occurrences of the merged network up to which this path is chosen.  Measured
-# with benchmarks/bench_infer.py --startup on smokers-N (CPU seconds of the sampling
-# alone, Alchemy's 100 + 1000 steps): the numpy path costs about 0.05 s at 500
-# literals (N=100) and grows about linearly; numba's fixed import-and-load cost is
-# about 0.4 s, so the numpy path wins up to a few thousand literals.
-MAX_LITERALS = 4000
+# Literal occurrences of the merged network up to which ``engine="auto"`` takes this
+# path.  Measured on smokers-N (CPU seconds of ``mcsat.run`` alone, Alchemy's 100 + 1000
+# steps; ``python benchmarks/bench_infer.py --startup`` prints the figures): numpy
+# 0.06 s at 341 literals (N=100), 0.10 at 729, 0.25 at 1,831 (N=500), 0.47 at 3,535
+# (N=1000); numba 0.01 / 0.02 / 0.06 / 0.11 s plus about 0.4 s to import numba and
+# load its cached kernels once per process.  The two break even near 3,500 literals
+# in a fresh process; the limit sits lower so that a process that has loaded numba
+# already loses at most about 0.2 s to the numpy path.
+MAX_LITERALS = 2000
 
 
 def eligible(a: SatArrays) -> bool:

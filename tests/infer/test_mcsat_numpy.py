@@ -30,6 +30,23 @@ WIDE = GroundNetwork.from_clauses(
     [1.7, 2.2, -0.9, 0.6, 1.4, -1.2, 0.3])
 
 
+
+def _smokers(n: int = 7) -> GroundNetwork:
+    """Friends-and-smokers without evidence: Smokes(i) => Cancer(i) (1.5) for atoms
+    i and n + i, Smokes(i) <=> Smokes(j) (two clauses of 1.1) on a ring with chords."""
+    clauses, weights = [], []
+    for i in range(n):
+        clauses.append([-(i + 1), n + i + 1])
+        weights.append(1.5)
+    for i, j in sorted({(i, (i + 1) % n) for i in range(n)} | {(0, 3), (2, 5)}):
+        clauses += [[-(i + 1), j + 1], [i + 1, -(j + 1)]]
+        weights += [1.1, 1.1]
+    return GroundNetwork.from_clauses(2 * n, clauses, weights)
+
+
+SMOKERS = _smokers()
+
+
 def _numpy_runs(net, seed0=100, **kw):
     return [mcsat.run(net, None, mcsat.Options(max_steps=SAMPLES, engine="numpy", **kw),
                       np.random.default_rng(seed0 + r)) for r in range(RUNS)]
@@ -42,8 +59,8 @@ def _assert_close(estimates: np.ndarray, exact: np.ndarray) -> None:
     assert np.all(np.abs(mean - exact) <= margin), (mean, exact, margin)
 
 
-@pytest.mark.parametrize("net", [TREE, LOOP, NEGATIVE, WIDE], ids=["tree", "loop", "negative",
-                                                                   "wide"])
+@pytest.mark.parametrize("net", [TREE, LOOP, NEGATIVE, WIDE, SMOKERS],
+                         ids=["tree", "loop", "negative", "wide", "smokers"])
 def test_numpy_engine_matches_exact_enumeration(net):
     runs = _numpy_runs(net)
     assert all(r.extra["engine"] == "numpy" and r.n_iter == SAMPLES for r in runs)
