@@ -28,8 +28,15 @@ its lower bound, and Alchemy's MaxWalkSAT cost where ``TIMINGS.md`` has it.
 ``--big-methods`` (default ``bp,m``) there: CPU seconds, peak RSS, the run's
 own account (BP: iterations and convergence).
 
+``--startup`` instead prints the start-up rows: the CPU seconds of
+``--repeat`` cold ``hmlv infer`` processes on smokers-100 per method (min and
+median), and the CPU seconds of MC-SAT's sampling alone by the numpy and
+the numba engine on smokers-N (where :data:`hmlv.infer._mcsat_numpy.MAX_LITERALS`
+comes from).
+
 Usage::
 
+    python benchmarks/bench_infer.py --startup [--repeat 5]
     python benchmarks/bench_infer.py [--sizes 100,1000,20000] [--methods bp,ms,m]
                                      [--layers 60,200,500] [--shared PATH]
                                      [--big 100000,1000000] [--big-methods bp,m]
@@ -215,13 +222,55 @@ def big_rows(shared: Path, sizes: list[int], methods: list[str], tmp: Path) -> N
 
 
 def warm_up(problems: Path, tmp: Path) -> None:
-    """One tiny run per method, cold and in-process, so that numba's compile cache is
-    filled and this process has imported and loaded everything before timing."""
+    """One tiny run per method, cold and in-process, and one MC-SAT run by numba, so
+    that numba's compile cache is filled and this process has imported and loaded
+    everything before timing."""
     for m in FLAG.values():
         args = ["-i", "smokers-10.mln", "-e", "smokers-10.db", "-r", str(tmp / "w.result"),
                 "-q", "Smokes,Cancer", *m]
         run_hmlv(args, problems)
-        run_in_process(args, problems)
+        _, run = run_in_process(args, problems)
+    # smokers-10 takes MC-SAT's numpy engine: load (and cache) the numba kernels too
+    import numpy as np
+
+    from hmlv.infer import mcsat
+
+    mcsat.run(run.network, None, mcsat.Options(engine="numba", max_steps=10),
+              np.random.default_rng(0))
+
+
+def startup_rows(problems: Path, tmp: Path, repeat: int) -> None:
+    """Cold CPU seconds on smokers-100 (min / median of ``repeat``) and MC-SAT's engines."""
+    import statistics
+
+    print(f"smokers-100 start-up: CPU seconds (user+sys) of one cold hmlv infer process, "
+          f"{repeat} runs")
+    print(f"{'method':>6} {'min':>6} {'median':>7} {'load':>5}")
+    for method in ("bp", "ms", "m"):
+        args = ["-i", "smokers-100.mln", "-e", "smokers-100.db", "-r", str(tmp / "s.result"),
+                "-q", "Smokes,Cancer", *FLAG[method]]
+        cpus = [run_hmlv(args, problems)[0] for _ in range(repeat)]
+        print(f"{method:>6} {min(cpus):>6.2f} {statistics.median(cpus):>7.2f} {load():>5}",
+              flush=True)
+    import numpy as np
+
+    from hmlv.infer import mcsat
+    from hmlv.infer._sat_common import prepare
+
+    print()
+    print("MC-SAT sampling alone (mcsat.run, CPU seconds, Alchemy's 100 + 1000 steps; "
+          "numba kernels loaded already by the warm-up)")
+    print(f"{'N':>6} {'literals':>8} {'numpy':>7} {'numba':>7}")
+    for n in (100, 200, 500, 1000):
+        _, run = run_in_process(["-i", f"smokers-{n}.mln", "-e", f"smokers-{n}.db", "-r",
+                                 str(tmp / "s.result"), "-q", "Smokes,Cancer", "-bp"], problems)
+        row = []
+        for engine in ("numpy", "numba"):
+            start = time.process_time()
+            mcsat.run(run.network, None, mcsat.Options(engine=engine), np.random.default_rng(0))
+            row.append(time.process_time() - start)
+        print(f"{n:>6} {prepare(run.network).lits.size:>8} {row[0]:>7.3f} {row[1]:>7.3f}",
+              flush=True)
 
 
 def main(argv=None) -> int:
@@ -232,6 +281,9 @@ def main(argv=None) -> int:
     ap.add_argument("--shared", default=str(REPO.parent / "shared"))
     ap.add_argument("--big", default="", help="generated smokers sizes, e.g. 100000,1000000")
     ap.add_argument("--big-methods", default="bp,m")
+    ap.add_argument("--startup", action="store_true",
+                    help="only the start-up rows (smokers-100 cold CPU, MC-SAT engines)")
+    ap.add_argument("--repeat", type=int, default=5, help="cold runs per method (--startup)")
     opts = ap.parse_args(argv)
     shared = Path(opts.shared)
     problems = shared / "bench" / "problems"
@@ -248,6 +300,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         warm_up(problems, tmp)
+        if opts.startup:
+            startup_rows(problems, tmp, opts.repeat)
+            return 0
         print("smokers-N: hmlv infer -q Smokes,Cancer (CPU = user+sys seconds; cold = "
               "one CLI process, inproc = one API call after warm-up; ratio = hmlv/Alchemy)")
         print(f"{'N':>6} {'method':>6} {'cold CPU':>9} {'inproc':>7} {'Alch CPU':>9} "

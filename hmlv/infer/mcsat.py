@@ -154,7 +154,9 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
         ``marginals``, ``state`` (the last sample), ``n_iter`` = samples
         counted, ``formula_probabilities``; ``extra`` holds the burn-in steps
         done, ``samplesat_failures`` (steps whose SampleSAT found no solution),
-        ``init_flips``, ``samplesat_flips`` and ``hard_weight``.
+        ``init_flips``, ``samplesat_flips``, ``hard_weight`` and ``engine``
+        (``"numba"`` or ``"numpy"``; the numpy engine adds ``chains`` and
+        counts no flips).
 
     Raises
     ------
@@ -236,7 +238,8 @@ def run(network: GroundNetwork, queries: np.ndarray | None, options: Options | N
         formula_probabilities=formula_probabilities,
         extra={"burn_in": burned, "samplesat_failures": failures,
                "unit_propagation_conflicts": int(ws.stats[1]), "init_flips": init_flips,
-               "samplesat_flips": int(ws.stats[2]), "hard_weight": a.hard_weight},
+               "samplesat_flips": int(ws.stats[2]), "hard_weight": a.hard_weight,
+               "engine": "numba"},
     )
 
 

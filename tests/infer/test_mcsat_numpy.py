@@ -88,7 +88,7 @@ def test_auto_engine_takes_numpy_only_for_small_soft_networks():
     run = mcsat.run(TREE, None, mcsat.Options(max_steps=20), np.random.default_rng(0))
     assert run.extra["engine"] == "numpy"
     run = mcsat.run(HARD, None, mcsat.Options(max_steps=20), np.random.default_rng(0))
-    assert "engine" not in run.extra
+    assert run.extra["engine"] == "numba"
 
 
 def test_numpy_engine_refuses_hard_clauses_and_blocks():
