@@ -114,7 +114,8 @@ def test_numpy_engine_counts_exactly_max_steps_and_reports_progress():
     calls = []
     run = mcsat.run(LOOP, None, mcsat.Options(burn_in=7, max_steps=53, engine="numpy"),
                     np.random.default_rng(0), progress=lambda d, t: calls.append((d, t)))
-    assert run.n_iter == 53 and run.extra["burn_in"] == 7 and run.extra["chains"] == 10
+    assert run.n_iter == 53 and run.extra["burn_in"] == 7
+    assert run.extra["chains"] == min(_mcsat_numpy.CHAINS, 53)
     assert calls[-1] == (60, 60)
     assert run.state.shape == (LOOP.n_vars,) and set(np.unique(run.state)) <= {0, 1}
     one = mcsat.run(LOOP, None, mcsat.Options(max_steps=1, engine="numpy"),
