@@ -10,6 +10,8 @@ of a kept clause moves these marginals by 0.05 or more.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -134,3 +136,27 @@ def test_numpy_engine_network_without_clauses():
     run = mcsat.run(net, None, mcsat.Options(max_steps=4000, engine="numpy"),
                     np.random.default_rng(1))
     np.testing.assert_allclose(run.marginals, 0.5, atol=0.04)
+
+
+@pytest.mark.parametrize("method", ["-ms", "-m"])
+def test_small_command_imports_neither_numba_nor_tqdm(tmp_path, method):
+    """A small -ms or -m run stays off numba, scipy and tqdm (progress bar left on)."""
+    (tmp_path / "p.mln").write_text("person = {Ann, Bob, Cy}\nSmokes(person)\n"
+                                    "Friends(person, person)\nCancer(person)\n"
+                                    "1.5 Smokes(x) => Cancer(x)\n"
+                                    "1.1 Friends(x, y) => (Smokes(x) <=> Smokes(y))\n")
+    (tmp_path / "e.db").write_text("Smokes(Ann)\nFriends(Ann, Bob)\nFriends(Bob, Cy)\n")
+    code = ("import sys\n"
+            "from hmlv.cli import main\n"
+            "try:\n"
+            f"    main(['infer', '-i', 'p.mln', '-e', 'e.db', '-r', 'out.result', '-q',\n"
+            f"          'Smokes,Cancer', '{method}'])\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            "print(sorted(m for m in ('numba', 'scipy', 'tqdm', 'matplotlib') "
+            "if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+    names = [line.split()[0] for line in (tmp_path / "out.result").read_text().splitlines()]
+    assert "Smokes(Bob)" in names
