@@ -22,6 +22,15 @@ several chains (:data:`CHAINS`) run side by side in one set of arrays, each
 with the full burn-in, and share the samples; that also makes each numpy call
 do more work per call.
 
+The marginals are Rao-Blackwellised: each counted sample adds, per atom, its
+probability of being true given all the other atoms of the sample (the
+network's Gibbs conditional, from the clauses in which the atom's literal is
+decisive), whose mean over a stationary chain is the marginal too; this
+averages out most of the chains' sampling noise (at Alchemy's 1,000 samples the
+largest marginal error on the small networks of ``tests/infer`` is several
+times below a count of true samples).  Query formulas are counted on the
+samples themselves.
+
 Only networks without hard clauses and without ``!`` blocks take this path
 (single-atom moves cannot cross the gaps hard clauses and blocks leave in the
 state space); :func:`eligible` says which.  Randomness comes from the caller's
@@ -123,6 +132,12 @@ class _Chains:
             local = np.repeat(np.arange(members.size), [occurrences[v].size for v in members])
             self.colours.append((members, occ, clause_of[occ], self.negative[clause_of[occ]],
                                  pos, local))
+        # each literal's weight with the sign of its atom's effect (the estimator below)
+        weight = np.r_[a.sign * a.w_abs, 0.0]
+        self.clause_of = clause_of
+        self.effect = np.where(self.neg, -1.0, 1.0) * weight[clause_of]
+        self.effect[-1] = 0.0
+        self.var_pos = _padded(occurrences, nnz)
         self.x = x
         self.t = x[:, self.var] != self.neg
         self.t[:, -1] = False
@@ -135,6 +150,17 @@ class _Chains:
         for j in range(1, self.clause_pos.shape[1]):
             nt += t8[:, self.clause_pos[:, j]]
         return nt
+
+    def conditionals(self, rows: int) -> np.ndarray:
+        """P(atom true | all other atoms) under the network, per chain (first ``rows``).
+
+        A clause whose other literals are all false is satisfied exactly when the
+        atom's literal is true, so it moves the atom's log-odds by its weight
+        (negated for a negative literal); any other clause does not.
+        """
+        decisive = self.nt[:rows, self.clause_of] == self.t[:rows]
+        log_odds = (decisive * self.effect)[:, self.var_pos].sum(axis=2)
+        return 1.0 / (1.0 + np.exp(-log_odds))
 
     def step(self, rng: np.random.Generator) -> None:
         """One MC-SAT step of every chain (rows of ``x``), in place.
@@ -170,14 +196,15 @@ def sample(a: SatArrays, formulas: tuple, burn_in: int, max_steps: int,
     ``max_steps`` are counted (or ``max_seconds`` since the start is used up,
     after at least one sample round).  Progress is ``(burn-in steps + samples
     counted, burn_in + max_steps)``.  Returns ``counts``, ``f_counts``,
-    ``samples``, ``burned``, ``state`` (chain 0's last sample) and ``chains``.
+    ``samples``, ``burned``, ``state`` (chain 0's last sample) and ``chains``;
+    ``counts`` sums each atom's conditional probability over the samples.
     """
     t0 = time.perf_counter()
     f_ptr, f_var, f_pos, n_free = formulas
     n_chains = min(CHAINS, max_steps)
     chains = _Chains(a, rng.random((n_chains, a.n_vars)) < 0.5)
     x = chains.x
-    counts = np.zeros(a.n_vars, dtype=np.int64)
+    counts = np.zeros(a.n_vars, dtype=np.float64)
     n_formulas = f_ptr.shape[0] - 1
     f_counts = np.zeros(n_formulas, dtype=np.int64)
     nonempty = np.diff(f_ptr) > 0
@@ -197,7 +224,7 @@ def sample(a: SatArrays, formulas: tuple, burn_in: int, max_steps: int,
         chains.step(rng)
         rows = min(n_chains, max_steps - samples)
         counted = x[:rows]
-        counts += counted.sum(axis=0)
+        counts += chains.conditionals(rows).sum(axis=0)
         if n_formulas:
             coins = rng.random((rows, n_free)) < 0.5
             values = np.concatenate([counted, coins], axis=1)[:, f_var] == f_pos.astype(bool)

@@ -26,8 +26,8 @@ sample), as in Alchemy; the result then depends on the machine's speed.
 The loops run in numba (:mod:`hmlv.infer._sat_kernels`).  Small networks
 without hard clauses and blocks take a numpy path instead
 (:mod:`hmlv.infer._mcsat_numpy`: the same kept clauses, a Gibbs sweep on the
-slice instead of SampleSAT, several chains), since there numba's start-up
-costs more than the whole run; ``engine`` chooses.
+slice instead of SampleSAT, several chains, Rao-Blackwellised marginals), since
+there numba's start-up costs more than the whole run; ``engine`` chooses.
 """
 
 from __future__ import annotations
