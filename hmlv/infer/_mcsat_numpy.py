@@ -28,8 +28,9 @@ network's Gibbs conditional, from the clauses in which the atom's literal is
 decisive), whose mean over a stationary chain is the marginal too; this
 averages out most of the chains' sampling noise (at Alchemy's 1,000 samples the
 largest marginal error on the small networks of ``tests/infer`` is several
-times below a count of true samples).  Query formulas are counted on the
-samples themselves.
+times below a count of true samples).  A query formula of one network atom
+gets that atom's marginal (Alchemy prints the two from the same numbers);
+longer ones are counted on the samples themselves.
 
 Only networks without hard clauses and without ``!`` blocks take this path
 (single-atom moves cannot cross the gaps hard clauses and blocks leave in the
@@ -236,5 +237,12 @@ def sample(a: SatArrays, formulas: tuple, burn_in: int, max_steps: int,
         samples += rows
         if progress is not None:
             progress(burned + samples, total)
+    # a one-literal formula over a network atom is that atom's (Rao-Blackwellised) marginal
+    f_counts = f_counts.astype(np.float64)
+    lengths = np.diff(f_ptr)
+    for f in np.flatnonzero(lengths == 1).tolist():
+        v, positive = int(f_var[f_ptr[f]]), bool(f_pos[f_ptr[f]])
+        if v < a.n_vars:
+            f_counts[f] = counts[v] if positive else samples - counts[v]
     return {"counts": counts, "f_counts": f_counts, "samples": samples, "burned": burned,
             "state": x[0].astype(np.int8), "chains": n_chains}

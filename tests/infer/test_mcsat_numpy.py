@@ -78,6 +78,11 @@ def test_numpy_engine_query_formulas():
                          0.5 * p[states[:, 0] == 1].sum()])   # atom 99: a free coin
     runs = _numpy_runs(net, seed0=7)
     _assert_close(np.array([r.formula_probabilities for r in runs]), expected)
+    # a one-literal formula is its atom's marginal (the same numbers, as in Alchemy's output)
+    one = mcsat.run(replace(WIDE, query_formulas=(((2, False),), ((3, True),))), None,
+                    mcsat.Options(max_steps=500, engine="numpy"), np.random.default_rng(0))
+    assert one.formula_probabilities == pytest.approx(
+        (1 - one.marginals[2], one.marginals[3]), abs=1e-12)
 
 
 def test_auto_engine_takes_numpy_only_for_small_soft_networks():
