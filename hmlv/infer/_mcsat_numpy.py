@@ -52,12 +52,12 @@ __all__ = ["CHAINS", "MAX_LITERALS", "eligible", "sample"]
 CHAINS = 20
 # Literal occurrences of the merged network up to which ``engine="auto"`` takes this
 # path.  Measured on smokers-N (CPU seconds of ``mcsat.run`` alone, Alchemy's 100 + 1000
-# steps, 20 chains; ``python benchmarks/bench_infer.py --startup`` prints the figures):
-# numpy 0.04 s at 341 literals (N=100), 0.10 at 729, 0.23 at 1,831 (N=500), 0.40 at
-# 3,535 (N=1000); numba 0.013 / 0.02 / 0.06 / 0.11 s plus 0.4-0.7 s (machine load) to
-# import numba and load its cached kernels once per process.  The two break even
-# near 3,500 literals in a fresh process; the limit sits lower so that a process that
-# has loaded numba already loses at most about 0.2 s to the numpy path.
+# steps, 20 chains; ``python benchmarks/bench_infer.py --startup`` prints the figures,
+# load average 3 on 2 cores): numpy 0.04 s at 341 literals (N=100), 0.07 at 729, 0.17
+# at 1,831 (N=500), 0.35 at 3,535 (N=1000); numba 0.008 / 0.02 / 0.05 / 0.09 s plus
+# 0.4-0.7 s (machine load) to import numba and load its cached kernels once per
+# process.  The two break even near 4,000 literals in a fresh process; the limit sits
+# lower so that a process that has loaded numba already loses at most about 0.15 s.
 MAX_LITERALS = 2000
 
 
