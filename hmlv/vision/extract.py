@@ -61,6 +61,7 @@ from hmlv.vision.operators.ellipses import (
     merge_sectors,
     ridge_map,
     snap_to_sectors,
+    split_at_diameters,
 )
 from hmlv.vision.operators.estimate import IMPULSE_LEVEL, ImageEstimate, estimate_image
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -269,6 +270,9 @@ def extract_layer0(
              else scene_primitives(maps, p, view.zoom))
     sectors = merge_sectors(found.sectors + circle_sectors(maps, estimate, p, view.zoom),
                             center_px=tol.same_center_px * view.zoom)
+    if p.pipeline == "drawing":
+        sectors = split_at_diameters(sectors, found.segments, tol_px=tol.meet_px * view.zoom,
+                                     round_ratio=tol.round_ratio)
     corners = corner_points(maps, found, p, view.zoom)
     textures = textures_of(clean, maps, found.band, p, view.zoom)
     return to_evidence(image_name, view, found.segments, sectors, corners, textures)

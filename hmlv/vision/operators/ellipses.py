@@ -30,6 +30,7 @@ __all__ = [
     "supported_points",
     "arc_coverage",
     "snap_to_sectors",
+    "split_at_diameters",
 ]
 
 
@@ -516,6 +517,60 @@ def merge_sectors(sectors: list[Sector], *, center_px: float = 6.0, axes_rel: fl
         else:
             kept.append(s)
     return kept
+
+
+def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: float,
+                       round_ratio: float = 0.8, full_deg: float = 300.0) -> list[Sector]:
+    """Round full sectors cut by a diameter, each read as its two half sectors.
+
+    A circle split by a diameter into two semicircular sectors (a train's wheel drawn
+    as the thesis's ``cylinderSectors``) is one closed curve to the fitters.  A
+    segment is a diameter of a round (minor/major at least ``round_ratio``) sector
+    covering at least ``full_deg`` when the sector's centre lies within
+    ``max(tol_px, 0.1 a)`` of the segment's line and its two ends lie on opposite sides
+    of the centre, each within a quarter of the radius of the curve.  Such a sector is
+    replaced by the two halves on either side of the diameter (``full=False``).
+
+    Parameters
+    ----------
+    sectors : list of Sector
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    tol_px : float
+        Smallest distance allowed between the centre and the diameter's line.
+    round_ratio, full_deg : float
+        What counts as a round and a full sector.
+
+    Returns
+    -------
+    list of Sector
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if not len(segs):
+        return list(sectors)
+    out: list[Sector] = []
+    for s in sectors:
+        a, b = s.axes
+        diameter = None
+        if b >= round_ratio * a and s.extent >= full_deg:
+            c = np.asarray(s.center, dtype=np.float64)
+            p, q = segs[:, :2] - c, segs[:, 2:] - c
+            d = q - p
+            length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+            off = np.abs(p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0]) / length
+            rp, rq = np.hypot(p[:, 0], p[:, 1]), np.hypot(q[:, 0], q[:, 1])
+            r = (a + b) / 2
+            ok = ((off <= max(tol_px, 0.1 * r)) & (np.abs(rp - r) <= 0.25 * r)
+                  & (np.abs(rq - r) <= 0.25 * r) & ((p * q).sum(axis=1) < 0))
+            if ok.any():
+                diameter = d[int(np.argmax(np.where(ok, length, -1.0)))]
+        if diameter is None:
+            out.append(s)
+            continue
+        t0 = (math.degrees(math.atan2(diameter[1], diameter[0])) - s.angle) % 180.0
+        out += [Sector(s.center, s.axes, s.angle, t0, t0 + 180.0, False),
+                Sector(s.center, s.axes, s.angle, t0 + 180.0, t0 + 360.0, False)]
+    return out
 
 
 def erase_sectors(mask: np.ndarray, sectors: list[Sector], *, thickness: int) -> np.ndarray:

@@ -170,6 +170,10 @@ def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
     extent[g] = (float(t.min()), float(t.max()))
 
 
+#: straight_segments: largest offset of a stroke's own centre-line point from its line
+_INLIER_PX = 1.5
+
+
 def straight_segments(
     segments: np.ndarray,
     centreline: np.ndarray,
@@ -184,7 +188,8 @@ def straight_segments(
 
     A Hough segment can be a chord of a curve.  The centre-line points within
     ``strip_px`` of a segment (and within its extent) are fitted with a parabola of
-    their offset against the position along the segment; the segment is kept when the
+    their offset against the position along the segment (only those within 1.5 px of
+    the median offset: the stroke's own points); the segment is kept when the
     parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
     and the points cover at least ``min_support`` of its length (3 px bins).
 
@@ -222,6 +227,13 @@ def straight_segments(
         t, off = t[sel], off[sel]
         if len(t) < 5:
             continue
+        # the stroke's own points: near the dominant offset (a parallel stroke close by,
+        # merged into the band by the closing,
+        # pulls a plain fit off the line); not when the others curve away (a chord)
+        own = np.abs(off - np.median(off)) <= _INLIER_PX
+        others = off[~own]
+        if own.sum() >= 5 and (len(others) < 5 or np.ptp(others) <= 2 * _INLIER_PX):
+            t, off = t[own], off[own]
         covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
         if covered < min_support * length:
             continue
@@ -229,7 +241,7 @@ def straight_segments(
         for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
             c2, c1, c0 = _polyfit(tn, off, 2)
             res = off - ((c2 * tn + c1) * tn + c0)
-            good = np.abs(res) <= 1.5
+            good = np.abs(res) <= _INLIER_PX
             if good.sum() < 5 or good.all():
                 break
             tn, off = tn[good], off[good]
@@ -299,8 +311,9 @@ def split_at_junctions(
     by side share collinear edges that one stroke draws; the corner where the squares
     meet is where the other square's side ends.  The segment itself is kept whole (it
     may be one edge that another edge merely touches) and its pieces between
-    consecutive junctions (and its ends) are added; pieces shorter than
-    ``min_piece_px`` are dropped.
+    consecutive junctions (and its ends) are added, and those spanning two such pieces
+    (a stroke that ends on a square's side, a wheel's diameter, say, does not end its
+    edge there); pieces shorter than ``min_piece_px`` are dropped.
 
     Parameters
     ----------
@@ -339,9 +352,10 @@ def split_at_junctions(
         if not hit.any():
             continue
         cuts = np.unique(np.concatenate([[0.0], np.sort(t[hit]), [length[i]]]))
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-            if b - a >= min_piece_px:
-                pieces.append(np.concatenate([p[i] + a * u[i], p[i] + b * u[i]]))
+        for skip in (1, 2):
+            for a, b in zip(cuts[:-skip], cuts[skip:], strict=True):
+                if b - a >= min_piece_px and b - a < length[i] - 1e-9:
+                    pieces.append(np.concatenate([p[i] + a * u[i], p[i] + b * u[i]]))
     if not pieces:
         return segs.copy()
     return np.vstack([segs, np.array(pieces)])

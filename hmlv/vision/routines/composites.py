@@ -25,6 +25,7 @@ from hmlv.vision.geometry import (
     TrainBodyFront,
     TriangleTwoSides,
 )
+from hmlv.vision.routines.pairwise import split_wheel
 from hmlv.vision.routines.tolerances import Tolerances
 
 __all__ = [
@@ -184,7 +185,8 @@ def _sides(face) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
 
 def wheel_side(face: SquareFace, wheels: CylSectors, tol: Tolerances) -> int | None:
     """Index of the face side both wheels abut (see :func:`abuts_wheel`), or ``None``."""
-    if _d(wheels.s1.center, wheels.s2.center) <= tol.same_center_px:
+    if (_d(wheels.s1.center, wheels.s2.center) <= tol.same_center_px
+            and not split_wheel(wheels.s1, wheels.s2, tol)):
         return None
     for k, (s, e, n) in enumerate(_sides(face)):
         length = float(np.linalg.norm(e - s))
@@ -209,7 +211,8 @@ def abuts_wheel(face: SquareFace, wheels: CylSectors, tol: Tolerances) -> bool:
     For some side (outward normal ``n``): each wheel centre projects onto the side
     within ``abut_px`` of its extent, and lies between ``-abut_px`` and ``a + abut_px``
     outside the side (``a`` the wheel's major semi-axis: touching or slightly
-    overlapping).  The wheels must be two different sectors.
+    overlapping).  The wheels must be two different sectors: two centres, or the two
+    halves of one wheel split by a diameter (:func:`~.pairwise.split_wheel`).
     """
     return wheel_side(face, wheels, tol) is not None
 

@@ -15,6 +15,7 @@ from hmlv.vision.routines.tolerances import Tolerances
 
 __all__ = [
     "line_pair_geometry",
+    "split_wheel",
     "k_is_perpendicular",
     "k_is_parallel_lines",
     "k_angle_gt_than_five",
@@ -250,18 +251,57 @@ def k_is_parallel_sectors(S, T, tol: Tolerances) -> np.ndarray:
     return (diff <= tol.sector_parallel_deg) | (_round(S, tol) & _round(T, tol))
 
 
-def k_is_different_sectors(S, T, tol: Tolerances) -> np.ndarray:
-    """Not one sector twice: centres farther than ``same_center_px``, or a semi-axis
-    differing by more than ``same_axes_rel`` times the larger major semi-axis."""
-    S, T = _sectors(S, T)
+def _one_ellipse(S, T, tol: Tolerances):
+    """Centres within ``same_center_px`` and semi-axes within ``same_axes_rel`` times
+    the larger major semi-axis (broadcast rows)."""
     dc = np.hypot(S[..., 0] - T[..., 0], S[..., 1] - T[..., 1])
     atol = tol.same_axes_rel * np.maximum(S[..., 2], T[..., 2])
-    same = (
+    return (
         (dc <= tol.same_center_px)
         & (np.abs(S[..., 2] - T[..., 2]) <= atol)
         & (np.abs(S[..., 3] - T[..., 3]) <= atol)
     )
-    return ~same
+
+
+def _arc_overlap(S, T) -> np.ndarray:
+    """Degrees of arc two sectors of one ellipse share (their arcs taken modulo 360)."""
+    s0, es = S[..., 5] % 360.0, np.clip(S[..., 6] - S[..., 5], 0.0, 360.0)
+    t0, et = T[..., 5] % 360.0, np.clip(T[..., 6] - T[..., 5], 0.0, 360.0)
+    total = np.zeros(np.broadcast(s0, t0).shape)
+    for shift in (-360.0, 0.0, 360.0):
+        lo = np.maximum(s0, t0 + shift)
+        hi = np.minimum(s0 + es, t0 + shift + et)
+        total = total + np.clip(hi - lo, 0.0, None)
+    return total
+
+
+def _split_wheel(S, T, tol: Tolerances):
+    """Two sectors of one round ellipse whose arcs share at most a tenth of the shorter
+    and together cover at least ``full_curve_deg``: a circle split by a diameter into
+    two sectors (the thesis's ``cylinderSectors`` of a train's wheel)."""
+    es = np.clip(S[..., 6] - S[..., 5], 0.0, 360.0)
+    et = np.clip(T[..., 6] - T[..., 5], 0.0, 360.0)
+    overlap = _arc_overlap(S, T)
+    return (
+        _one_ellipse(S, T, tol) & _round(S, tol) & _round(T, tol)
+        & (overlap <= 0.1 * np.minimum(es, et))
+        & (es + et - overlap >= tol.full_curve_deg)
+    )
+
+
+def split_wheel(s, t, tol: Tolerances) -> bool:
+    """:func:`_split_wheel` of two :class:`~hmlv.vision.geometry.Sector` objects."""
+    row = lambda g: np.array([[*g.center, *g.axes, g.angle, g.start, g.end]])  # noqa: E731
+    S, T = _sectors(row(s), row(t))
+    return bool(_split_wheel(S, T, tol)[0, 0])
+
+
+def k_is_different_sectors(S, T, tol: Tolerances) -> np.ndarray:
+    """Not one sector twice: centres farther than ``same_center_px``, or a semi-axis
+    differing by more than ``same_axes_rel`` times the larger major semi-axis, or the
+    two halves of a split wheel (:func:`_split_wheel`: one ellipse, disjoint arcs)."""
+    S, T = _sectors(S, T)
+    return ~_one_ellipse(S, T, tol) | _split_wheel(S, T, tol)
 
 
 def k_suitable_as_cylinder_sectors(S, T, tol: Tolerances) -> np.ndarray:
@@ -278,6 +318,8 @@ def k_suitable_dist_bw_sectors(S, T, tol: Tolerances) -> np.ndarray:
     between the displacement and the first sector's minor axis at most
     ``cyl_sector_offaxis_deg``.  A round first sector (minor semi-axis at least
     ``round_ratio`` times the major, a wheel) has no defined axis: any direction does.
+    The two halves of a split wheel (:func:`_split_wheel`) share a centre and are
+    suitably placed as they are.
     """
     S, T = _sectors(S, T)
     dx, dy = T[..., 0] - S[..., 0], T[..., 1] - S[..., 1]
@@ -290,7 +332,7 @@ def k_suitable_dist_bw_sectors(S, T, tol: Tolerances) -> np.ndarray:
         (dist >= tol.cyl_sector_dist_min_rel * a)
         & (dist <= tol.cyl_sector_dist_max_rel * a)
         & ((off_axis <= tol.cyl_sector_offaxis_deg) | _round(S, tol))
-    )
+    ) | _split_wheel(S, T, tol)
 
 
 def k_sufficient_gap(P, Q, tol: Tolerances) -> np.ndarray:
