@@ -118,6 +118,11 @@ SNAP_PX = 24.0
 #: drawings: straightness check of Hough segments: strip half-width, largest bow,
 #: smallest share of supporting centre-line points, end extension (pixels)
 STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
+#: drawings: collinear pieces merge across a gap up to this share of the shorter piece
+#: besides ``line_merge.gap_px`` (hand-drawn strokes break)
+MERGE_GAP_REL = 0.25
+#: straight_segments: a stroke may bow by this share of its length and still be a line
+MAX_SAGITTA_REL = 0.02
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -398,8 +403,9 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         closed = erase_sectors(closed, sectors, thickness=erase)
     hl, lm = p.hough_lines, p.line_merge
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
-             "gap_px": lm.gap_px * zoom}
+             "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
+                "max_sagitta_rel": MAX_SAGITTA_REL,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)

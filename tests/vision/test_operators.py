@@ -415,3 +415,20 @@ def test_despeckle_is_harder_only_on_noisy_images():
     # all noise gone; the harder pass may only round off the stroke's one-pixel end caps
     assert np.array_equal(out[:, 19:182], clean[:, 19:182])
     assert (out[:, :19] == 140).all() and (out[:, 182:] == 140).all()
+
+
+def test_fit_sectors_reads_a_nearly_straight_arc_as_no_sector():
+    img = blank()
+    # the flat top of a huge ellipse (bowing ~6 % of its chord: a slightly bowed
+    # hand-drawn line), and a real arc
+    cv2.ellipse(img, (320, 60), (300, 40), 0, 45, 135, 20, 2)
+    cv2.ellipse(img, (300, 330), (80, 30), 0, 0, 180, 20, 2)
+    found = fit_sectors(closed_band(img))
+    assert len(found) == 1 and math.dist(found[0].center, (300, 330)) <= 3
+
+
+def test_merge_segments_bridges_a_gap_relative_to_the_pieces():
+    pieces = np.array([[0.0, 0.0, 80.0, 0.0], [100.0, 1.0, 180.0, 1.0]])   # 20 px gap
+    assert len(merge_segments(pieces, gap_px=12.0)) == 2
+    (merged,) = merge_segments(pieces, gap_px=12.0, gap_rel=0.25)
+    assert abs(merged[2] - merged[0]) == pytest.approx(180.0, abs=1.0)

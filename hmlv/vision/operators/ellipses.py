@@ -294,7 +294,8 @@ def fit_sectors(
     min_axis_px, max_axis_px : float
         Accepted range of the minor and major semi-axis.
     min_extent_deg : float
-        Shorter arcs are skipped (their fits are unstable).
+        Shorter arcs are skipped (their fits are unstable), and so are nearly straight
+        ones (bowing out of their chord by less than :data:`FLAT_REL` of it).
     full_min_deg : float
         Arcs at least this long are full (``Sector.full``).
     bin_deg : float
@@ -379,11 +380,28 @@ def fit_sectors(
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
             pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
-        if end - start < min_extent_deg:
+        if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
+
+
+#: an arc bowing out of its chord by less than this share of the chord is a line
+FLAT_REL = 0.08
+
+
+def _flat(center, axes, angle: float, start: float, end: float) -> bool:
+    """Whether the arc from ``start`` to ``end`` is nearly straight: its largest distance
+    from its chord below :data:`FLAT_REL` times the chord (a wobbly or slightly bowed
+    stroke that a huge ellipse fits)."""
+    pts = Sector(center, axes, angle, start, end, False).arc_points(33)
+    d = pts[-1] - pts[0]
+    chord = float(np.hypot(*d))
+    if chord < 1e-9:
+        return False
+    off = np.abs((pts[:, 0] - pts[0, 0]) * d[1] - (pts[:, 1] - pts[0, 1]) * d[0]) / chord
+    return float(off.max()) < FLAT_REL * chord
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:

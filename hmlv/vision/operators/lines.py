@@ -72,6 +72,7 @@ def merge_segments(
     angle_deg: float = 4.0,
     distance_px: float = 5.0,
     gap_px: float = 12.0,
+    gap_rel: float = 0.0,
 ) -> np.ndarray:
     """Merge segments lying on one line into a single segment.
 
@@ -79,15 +80,17 @@ def merge_segments(
     fitted line it matches: the angle between them is at most ``angle_deg``, both of
     its endpoints lie within ``distance_px`` of the group's line, and the gap between
     its projection and the group's extent along the line is at most ``gap_px``
-    (overlap counts as no gap).  A group's line is refitted (length-weighted principal
-    axis of its endpoints) after each join, and the merged segment spans the extreme
-    projections of its members' endpoints.  Groups are re-merged until nothing changes.
+    (overlap counts as no gap) plus ``gap_rel`` times the shorter of the segment and the
+    group's extent (a gap in a long hand-drawn stroke is wider).  A group's line is
+    refitted (length-weighted principal axis of its endpoints) after each join, and the
+    merged segment spans the extreme projections of its members' endpoints.  Groups are
+    re-merged until nothing changes.
 
     Parameters
     ----------
     segments : ndarray
         ``float[n, 4]`` rows ``x1, y1, x2, y2``.
-    angle_deg, distance_px, gap_px : float
+    angle_deg, distance_px, gap_px, gap_rel : float
         The merge tolerances.
 
     Returns
@@ -97,13 +100,14 @@ def merge_segments(
     """
     segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
     while True:
-        merged = _merge_pass(segs, angle_deg, distance_px, gap_px)
+        merged = _merge_pass(segs, angle_deg, distance_px, gap_px, gap_rel)
         if len(merged) == len(segs):
             return merged
         segs = merged
 
 
-def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: float):
+def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: float,
+                gap_rel: float = 0.0):
     n = len(segs)
     if n == 0:
         return np.zeros((0, 4))
@@ -132,7 +136,8 @@ def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: 
             tp = (p[0] - C[:, 0]) * D[:, 0] + (p[1] - C[:, 1]) * D[:, 1]
             tq = (q[0] - C[:, 0]) * D[:, 0] + (q[1] - C[:, 1]) * D[:, 1]
             gap = np.maximum(np.minimum(tp, tq) - extent[:m, 1], extent[:m, 0] - np.maximum(tp, tq))
-            ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= gap_px)
+            reach = gap_px + gap_rel * np.minimum(length, extent[:m, 1] - extent[:m, 0])
+            ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= reach)
             hits = np.flatnonzero(ok)
             if len(hits):
                 g = int(hits[0])
@@ -182,6 +187,7 @@ def straight_segments(
     max_sagitta_px: float = 1.2,
     min_support: float = 0.5,
     extend_px: float = 1.2,
+    max_sagitta_rel: float = 0.0,
 ) -> np.ndarray:
     """Keep the segments whose supporting centre-line points lie on a straight line,
     refitted to those points.
@@ -191,6 +197,7 @@ def straight_segments(
     their offset against the position along the segment (only those within 1.5 px of
     the median offset: the stroke's own points); the segment is kept when the
     parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
+    (or ``max_sagitta_rel * L``: a hand-drawn stroke bows a little along its length)
     and the points cover at least ``min_support`` of its length (3 px bins).
 
     Parameters
@@ -245,7 +252,7 @@ def straight_segments(
             if good.sum() < 5 or good.all():
                 break
             tn, off = tn[good], off[good]
-        if abs(c2) / 4.0 > max_sagitta_px:
+        if abs(c2) / 4.0 > max(max_sagitta_px, max_sagitta_rel * length):
             continue
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
