@@ -432,3 +432,19 @@ def test_merge_segments_bridges_a_gap_relative_to_the_pieces():
     assert len(merge_segments(pieces, gap_px=12.0)) == 2
     (merged,) = merge_segments(pieces, gap_px=12.0, gap_rel=0.25)
     assert abs(merged[2] - merged[0]) == pytest.approx(180.0, abs=1.0)
+
+
+def test_straight_segments_keeps_a_line_beside_a_merged_parallel_stroke():
+    # centre line of a stroke on y = 0; over its first third the closing has merged a
+    # parallel stroke into the band, whose centre line lies 4 px off
+    x = np.arange(0, 101, 1.0)
+    pts = np.vstack([np.stack([x[x > 35], np.zeros((x > 35).sum())], axis=1),
+                     np.stack([x[x <= 35], np.full((x <= 35).sum(), -4.2)], axis=1)])
+    (seg,) = straight_segments(np.array([[0.0, 0.0, 100.0, 0.0]]), pts, strip_px=5.0,
+                               max_sagitta_px=1.5, min_support=0.3)
+    assert abs(seg[1]) <= 0.5 and abs(seg[3]) <= 0.5
+    # a chord of a circle is still no line
+    th = np.radians(np.arange(60, 121, 1.0))
+    arc = np.stack([100 * np.cos(th), 100 * np.sin(th) - 100 * np.sin(np.radians(60))], axis=1)
+    assert len(straight_segments(np.array([[-50.0, 0.0, 50.0, 0.0]]), arc, strip_px=5.0,
+                                 max_sagitta_px=1.5, min_support=0.3)) == 0

@@ -179,6 +179,27 @@ def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
 _INLIER_PX = 1.5
 
 
+def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float):
+    """The points ``(t / length - 0.5, offset)`` of a straight stroke, or ``None``: the
+    points cover ``min_support`` of the length (3 px bins) and the parabola fitted to
+    them (refitted once without points off it by more than 1.5 px) bows by at most
+    ``max_sagitta``."""
+    covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
+    if covered < min_support * length:
+        return None
+    tn = t / length - 0.5
+    for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
+        c2, c1, c0 = _polyfit(tn, off, 2)
+        res = off - ((c2 * tn + c1) * tn + c0)
+        good = np.abs(res) <= _INLIER_PX
+        if good.sum() < 5 or good.all():
+            break
+        tn, off = tn[good], off[good]
+    if abs(c2) / 4.0 > max_sagitta:
+        return None
+    return tn, off
+
+
 def straight_segments(
     segments: np.ndarray,
     centreline: np.ndarray,
@@ -234,26 +255,19 @@ def straight_segments(
         t, off = t[sel], off[sel]
         if len(t) < 5:
             continue
-        # the stroke's own points: near the dominant offset (a parallel stroke close by,
-        # merged into the band by the closing,
-        # pulls a plain fit off the line); not when the others curve away (a chord)
+        # the stroke's own points: near the dominant offset, when the other points lie
+        # together well off it (a parallel stroke close by, merged into the band by the
+        # closing, pulls a plain fit off the line; a curve leaving a chord does not)
         own = np.abs(off - np.median(off)) <= _INLIER_PX
         others = off[~own]
-        if own.sum() >= 5 and (len(others) < 5 or np.ptp(others) <= 2 * _INLIER_PX):
+        if (own.sum() >= 5 and len(others) >= 5 and np.ptp(others) <= 2 * _INLIER_PX
+                and abs(np.median(others) - np.median(off)) >= 2 * _INLIER_PX):
             t, off = t[own], off[own]
-        covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
-        if covered < min_support * length:
+        fit = _straight_fit(t, off, length, min_support,
+                            max(max_sagitta_px, max_sagitta_rel * length))
+        if fit is None:
             continue
-        tn = t / length - 0.5
-        for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
-            c2, c1, c0 = _polyfit(tn, off, 2)
-            res = off - ((c2 * tn + c1) * tn + c0)
-            good = np.abs(res) <= _INLIER_PX
-            if good.sum() < 5 or good.all():
-                break
-            tn, off = tn[good], off[good]
-        if abs(c2) / 4.0 > max(max_sagitta_px, max_sagitta_rel * length):
-            continue
+        tn, off = fit
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
         k1, k0 = _polyfit(tn, off, 1)
