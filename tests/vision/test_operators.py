@@ -448,3 +448,11 @@ def test_straight_segments_keeps_a_line_beside_a_merged_parallel_stroke():
     arc = np.stack([100 * np.cos(th), 100 * np.sin(th) - 100 * np.sin(np.radians(60))], axis=1)
     assert len(straight_segments(np.array([[-50.0, 0.0, 50.0, 0.0]]), arc, strip_px=5.0,
                                  max_sagitta_px=1.5, min_support=0.3)) == 0
+
+
+def test_fit_sectors_reads_a_small_thick_square_as_no_sector():
+    img = blank()
+    cv2.rectangle(img, (100, 100), (150, 150), 20, 5)          # a small cab, thick ink
+    cv2.circle(img, (400, 200), 25, 20, 5)                     # a wheel of the same size
+    found = fit_sectors(closed_band(img))
+    assert len(found) == 1 and math.dist(found[0].center, (400, 200)) <= 3

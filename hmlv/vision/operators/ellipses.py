@@ -376,11 +376,14 @@ def fit_sectors(
                 todo.extend((half, depth + 1) for half in _two_means(pts))
             continue
         center, (a, b), ang = fit
+        raw = pts
         if support is not None:
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
             pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
         if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
+            continue
+        if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
@@ -402,6 +405,33 @@ def _flat(center, axes, angle: float, start: float, end: float) -> bool:
         return False
     off = np.abs((pts[:, 0] - pts[0, 0]) * d[1] - (pts[:, 1] - pts[0, 1]) * d[0]) / chord
     return float(off.max()) < FLAT_REL * chord
+
+
+#: curves covering at least this arc are checked for being polygons (:func:`_polygon`)
+_CLOSED_DEG = 270.0
+#: a closed curve is a polygon when its points lie at most this many times as far from
+#: a polygon of at most 5 sides as from the fitted ellipse (drawn ellipses: 5 and more;
+#: small squares that an ellipse fits within its residual bound: about 1 and less)
+POLYGON_RATIO = 1.5
+
+
+def _polygon(pts: np.ndarray, center, axes, angle: float) -> bool:
+    """Whether a closed curve's points are a polygon's outline: the Douglas-Peucker
+    polygon of their convex hull (tolerance 5 % of its perimeter) has 3 to 5 vertices and
+    the RMS distance of the points from its sides is under :data:`POLYGON_RATIO` times
+    their RMS distance from the ellipse."""
+    hull = cv2.convexHull(pts.astype(np.float32))
+    poly = cv2.approxPolyDP(hull, 0.05 * cv2.arcLength(hull, True), True).reshape(-1, 2)
+    if not 3 <= len(poly) <= 5:
+        return False
+    p0 = poly.astype(np.float64)
+    d = np.roll(p0, -1, axis=0) - p0
+    rel = pts[:, None, :] - p0[None, :, :]
+    s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    gap = rel - s[..., None] * d[None, :, :]
+    to_poly = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
+    to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
+    return bool(to_poly < POLYGON_RATIO * to_ellipse)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
@@ -546,7 +576,8 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
     segment is a diameter of a round (minor/major at least ``round_ratio``) sector
     covering at least ``full_deg`` when the sector's centre lies within
     ``max(tol_px, 0.1 a)`` of the segment's line and its two ends lie on opposite sides
-    of the centre, each within a quarter of the radius of the curve.  Such a sector is
+    of the centre, inside the curve grown by a quarter of its radius, one of them
+    within that quarter of the curve (a diameter drawn short at one end).  Such a sector is
     replaced by the two halves on either side of the diameter (``full=False``).
 
     Parameters
@@ -578,8 +609,8 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
             off = np.abs(p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0]) / length
             rp, rq = np.hypot(p[:, 0], p[:, 1]), np.hypot(q[:, 0], q[:, 1])
             r = (a + b) / 2
-            ok = ((off <= max(tol_px, 0.1 * r)) & (np.abs(rp - r) <= 0.25 * r)
-                  & (np.abs(rq - r) <= 0.25 * r) & ((p * q).sum(axis=1) < 0))
+            ok = ((off <= max(tol_px, 0.1 * r)) & (np.maximum(rp, rq) >= 0.75 * r)
+                  & (np.maximum(rp, rq) <= 1.25 * r) & ((p * q).sum(axis=1) < 0))
             if ok.any():
                 diameter = d[int(np.argmax(np.where(ok, length, -1.0)))]
         if diameter is None:
