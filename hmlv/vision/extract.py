@@ -61,6 +61,7 @@ from hmlv.vision.operators.ellipses import (
     merge_sectors,
     ridge_map,
     snap_to_sectors,
+    split_at_diameters,
 )
 from hmlv.vision.operators.estimate import IMPULSE_LEVEL, ImageEstimate, estimate_image
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -117,6 +118,11 @@ SNAP_PX = 24.0
 #: drawings: straightness check of Hough segments: strip half-width, largest bow,
 #: smallest share of supporting centre-line points, end extension (pixels)
 STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
+#: drawings: collinear pieces merge across a gap up to this share of the shorter piece
+#: besides ``line_merge.gap_px`` (hand-drawn strokes break)
+MERGE_GAP_REL = 0.25
+#: straight_segments: a stroke may bow by this share of its length and still be a line
+MAX_SAGITTA_REL = 0.02
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -269,6 +275,9 @@ def extract_layer0(
              else scene_primitives(maps, p, view.zoom))
     sectors = merge_sectors(found.sectors + circle_sectors(maps, estimate, p, view.zoom),
                             center_px=tol.same_center_px * view.zoom)
+    if p.pipeline == "drawing":
+        sectors = split_at_diameters(sectors, found.segments, tol_px=tol.meet_px * view.zoom,
+                                     round_ratio=tol.round_ratio)
     corners = corner_points(maps, found, p, view.zoom)
     textures = textures_of(clean, maps, found.band, p, view.zoom)
     return to_evidence(image_name, view, found.segments, sectors, corners, textures)
@@ -394,8 +403,9 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         closed = erase_sectors(closed, sectors, thickness=erase)
     hl, lm = p.hough_lines, p.line_merge
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
-             "gap_px": lm.gap_px * zoom}
+             "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
+                "max_sagitta_rel": MAX_SAGITTA_REL,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)

@@ -415,3 +415,44 @@ def test_despeckle_is_harder_only_on_noisy_images():
     # all noise gone; the harder pass may only round off the stroke's one-pixel end caps
     assert np.array_equal(out[:, 19:182], clean[:, 19:182])
     assert (out[:, :19] == 140).all() and (out[:, 182:] == 140).all()
+
+
+def test_fit_sectors_reads_a_nearly_straight_arc_as_no_sector():
+    img = blank()
+    # the flat top of a huge ellipse (bowing ~6 % of its chord: a slightly bowed
+    # hand-drawn line), and a real arc
+    cv2.ellipse(img, (320, 60), (300, 40), 0, 45, 135, 20, 2)
+    cv2.ellipse(img, (300, 330), (80, 30), 0, 0, 180, 20, 2)
+    found = fit_sectors(closed_band(img))
+    assert len(found) == 1 and math.dist(found[0].center, (300, 330)) <= 3
+
+
+def test_merge_segments_bridges_a_gap_relative_to_the_pieces():
+    pieces = np.array([[0.0, 0.0, 80.0, 0.0], [100.0, 1.0, 180.0, 1.0]])   # 20 px gap
+    assert len(merge_segments(pieces, gap_px=12.0)) == 2
+    (merged,) = merge_segments(pieces, gap_px=12.0, gap_rel=0.25)
+    assert abs(merged[2] - merged[0]) == pytest.approx(180.0, abs=1.0)
+
+
+def test_straight_segments_keeps_a_line_beside_a_merged_parallel_stroke():
+    # centre line of a stroke on y = 0; over its first third the closing has merged a
+    # parallel stroke into the band, whose centre line lies 4 px off
+    x = np.arange(0, 101, 1.0)
+    pts = np.vstack([np.stack([x[x > 35], np.zeros((x > 35).sum())], axis=1),
+                     np.stack([x[x <= 35], np.full((x <= 35).sum(), -4.2)], axis=1)])
+    (seg,) = straight_segments(np.array([[0.0, 0.0, 100.0, 0.0]]), pts, strip_px=5.0,
+                               max_sagitta_px=1.5, min_support=0.3)
+    assert abs(seg[1]) <= 0.5 and abs(seg[3]) <= 0.5
+    # a chord of a circle is still no line
+    th = np.radians(np.arange(60, 121, 1.0))
+    arc = np.stack([100 * np.cos(th), 100 * np.sin(th) - 100 * np.sin(np.radians(60))], axis=1)
+    assert len(straight_segments(np.array([[-50.0, 0.0, 50.0, 0.0]]), arc, strip_px=5.0,
+                                 max_sagitta_px=1.5, min_support=0.3)) == 0
+
+
+def test_fit_sectors_reads_a_small_thick_square_as_no_sector():
+    img = blank()
+    cv2.rectangle(img, (100, 100), (150, 150), 20, 5)          # a small cab, thick ink
+    cv2.circle(img, (400, 200), 25, 20, 5)                     # a wheel of the same size
+    found = fit_sectors(closed_band(img))
+    assert len(found) == 1 and math.dist(found[0].center, (400, 200)) <= 3

@@ -30,6 +30,7 @@ __all__ = [
     "supported_points",
     "arc_coverage",
     "snap_to_sectors",
+    "split_at_diameters",
 ]
 
 
@@ -293,7 +294,8 @@ def fit_sectors(
     min_axis_px, max_axis_px : float
         Accepted range of the minor and major semi-axis.
     min_extent_deg : float
-        Shorter arcs are skipped (their fits are unstable).
+        Shorter arcs are skipped (their fits are unstable), and so are nearly straight
+        ones (bowing out of their chord by less than :data:`FLAT_REL` of it).
     full_min_deg : float
         Arcs at least this long are full (``Sector.full``).
     bin_deg : float
@@ -374,15 +376,62 @@ def fit_sectors(
                 todo.extend((half, depth + 1) for half in _two_means(pts))
             continue
         center, (a, b), ang = fit
+        raw = pts
         if support is not None:
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
             pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
-        if end - start < min_extent_deg:
+        if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
+            continue
+        if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
+
+
+#: an arc bowing out of its chord by less than this share of the chord is a line
+FLAT_REL = 0.08
+
+
+def _flat(center, axes, angle: float, start: float, end: float) -> bool:
+    """Whether the arc from ``start`` to ``end`` is nearly straight: its largest distance
+    from its chord below :data:`FLAT_REL` times the chord (a wobbly or slightly bowed
+    stroke that a huge ellipse fits)."""
+    pts = Sector(center, axes, angle, start, end, False).arc_points(33)
+    d = pts[-1] - pts[0]
+    chord = float(np.hypot(*d))
+    if chord < 1e-9:
+        return False
+    off = np.abs((pts[:, 0] - pts[0, 0]) * d[1] - (pts[:, 1] - pts[0, 1]) * d[0]) / chord
+    return float(off.max()) < FLAT_REL * chord
+
+
+#: curves covering at least this arc are checked for being polygons (:func:`_polygon`)
+_CLOSED_DEG = 270.0
+#: a closed curve is a polygon when its points lie at most this many times as far from
+#: a polygon of at most 5 sides as from the fitted ellipse (drawn ellipses: 5 and more;
+#: small squares that an ellipse fits within its residual bound: about 1 and less)
+POLYGON_RATIO = 1.5
+
+
+def _polygon(pts: np.ndarray, center, axes, angle: float) -> bool:
+    """Whether a closed curve's points are a polygon's outline: the Douglas-Peucker
+    polygon of their convex hull (tolerance 5 % of its perimeter) has 3 to 5 vertices and
+    the RMS distance of the points from its sides is under :data:`POLYGON_RATIO` times
+    their RMS distance from the ellipse."""
+    hull = cv2.convexHull(pts.astype(np.float32))
+    poly = cv2.approxPolyDP(hull, 0.05 * cv2.arcLength(hull, True), True).reshape(-1, 2)
+    if not 3 <= len(poly) <= 5:
+        return False
+    p0 = poly.astype(np.float64)
+    d = np.roll(p0, -1, axis=0) - p0
+    rel = pts[:, None, :] - p0[None, :, :]
+    s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    gap = rel - s[..., None] * d[None, :, :]
+    to_poly = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
+    to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
+    return bool(to_poly < POLYGON_RATIO * to_ellipse)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
@@ -516,6 +565,61 @@ def merge_sectors(sectors: list[Sector], *, center_px: float = 6.0, axes_rel: fl
         else:
             kept.append(s)
     return kept
+
+
+def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: float,
+                       round_ratio: float = 0.8, full_deg: float = 300.0) -> list[Sector]:
+    """Round full sectors cut by a diameter, each read as its two half sectors.
+
+    A circle split by a diameter into two semicircular sectors (a train's wheel drawn
+    as the thesis's ``cylinderSectors``) is one closed curve to the fitters.  A
+    segment is a diameter of a round (minor/major at least ``round_ratio``) sector
+    covering at least ``full_deg`` when the sector's centre lies within
+    ``max(tol_px, 0.1 a)`` of the segment's line and its two ends lie on opposite sides
+    of the centre, inside the curve grown by a quarter of its radius, one of them
+    within that quarter of the curve (a diameter drawn short at one end).  Such a sector is
+    replaced by the two halves on either side of the diameter (``full=False``).
+
+    Parameters
+    ----------
+    sectors : list of Sector
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    tol_px : float
+        Smallest distance allowed between the centre and the diameter's line.
+    round_ratio, full_deg : float
+        What counts as a round and a full sector.
+
+    Returns
+    -------
+    list of Sector
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if not len(segs):
+        return list(sectors)
+    out: list[Sector] = []
+    for s in sectors:
+        a, b = s.axes
+        diameter = None
+        if b >= round_ratio * a and s.extent >= full_deg:
+            c = np.asarray(s.center, dtype=np.float64)
+            p, q = segs[:, :2] - c, segs[:, 2:] - c
+            d = q - p
+            length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+            off = np.abs(p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0]) / length
+            rp, rq = np.hypot(p[:, 0], p[:, 1]), np.hypot(q[:, 0], q[:, 1])
+            r = (a + b) / 2
+            ok = ((off <= max(tol_px, 0.1 * r)) & (np.maximum(rp, rq) >= 0.75 * r)
+                  & (np.maximum(rp, rq) <= 1.25 * r) & ((p * q).sum(axis=1) < 0))
+            if ok.any():
+                diameter = d[int(np.argmax(np.where(ok, length, -1.0)))]
+        if diameter is None:
+            out.append(s)
+            continue
+        t0 = (math.degrees(math.atan2(diameter[1], diameter[0])) - s.angle) % 180.0
+        out += [Sector(s.center, s.axes, s.angle, t0, t0 + 180.0, False),
+                Sector(s.center, s.axes, s.angle, t0 + 180.0, t0 + 360.0, False)]
+    return out
 
 
 def erase_sectors(mask: np.ndarray, sectors: list[Sector], *, thickness: int) -> np.ndarray:

@@ -72,6 +72,7 @@ def merge_segments(
     angle_deg: float = 4.0,
     distance_px: float = 5.0,
     gap_px: float = 12.0,
+    gap_rel: float = 0.0,
 ) -> np.ndarray:
     """Merge segments lying on one line into a single segment.
 
@@ -79,15 +80,17 @@ def merge_segments(
     fitted line it matches: the angle between them is at most ``angle_deg``, both of
     its endpoints lie within ``distance_px`` of the group's line, and the gap between
     its projection and the group's extent along the line is at most ``gap_px``
-    (overlap counts as no gap).  A group's line is refitted (length-weighted principal
-    axis of its endpoints) after each join, and the merged segment spans the extreme
-    projections of its members' endpoints.  Groups are re-merged until nothing changes.
+    (overlap counts as no gap) plus ``gap_rel`` times the shorter of the segment and the
+    group's extent (a gap in a long hand-drawn stroke is wider).  A group's line is
+    refitted (length-weighted principal axis of its endpoints) after each join, and the
+    merged segment spans the extreme projections of its members' endpoints.  Groups are
+    re-merged until nothing changes.
 
     Parameters
     ----------
     segments : ndarray
         ``float[n, 4]`` rows ``x1, y1, x2, y2``.
-    angle_deg, distance_px, gap_px : float
+    angle_deg, distance_px, gap_px, gap_rel : float
         The merge tolerances.
 
     Returns
@@ -97,13 +100,14 @@ def merge_segments(
     """
     segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
     while True:
-        merged = _merge_pass(segs, angle_deg, distance_px, gap_px)
+        merged = _merge_pass(segs, angle_deg, distance_px, gap_px, gap_rel)
         if len(merged) == len(segs):
             return merged
         segs = merged
 
 
-def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: float):
+def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: float,
+                gap_rel: float = 0.0):
     n = len(segs)
     if n == 0:
         return np.zeros((0, 4))
@@ -132,7 +136,8 @@ def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: 
             tp = (p[0] - C[:, 0]) * D[:, 0] + (p[1] - C[:, 1]) * D[:, 1]
             tq = (q[0] - C[:, 0]) * D[:, 0] + (q[1] - C[:, 1]) * D[:, 1]
             gap = np.maximum(np.minimum(tp, tq) - extent[:m, 1], extent[:m, 0] - np.maximum(tp, tq))
-            ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= gap_px)
+            reach = gap_px + gap_rel * np.minimum(length, extent[:m, 1] - extent[:m, 0])
+            ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= reach)
             hits = np.flatnonzero(ok)
             if len(hits):
                 g = int(hits[0])
@@ -170,6 +175,31 @@ def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
     extent[g] = (float(t.min()), float(t.max()))
 
 
+#: straight_segments: largest offset of a stroke's own centre-line point from its line
+_INLIER_PX = 1.5
+
+
+def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float):
+    """The points ``(t / length - 0.5, offset)`` of a straight stroke, or ``None``: the
+    points cover ``min_support`` of the length (3 px bins) and the parabola fitted to
+    them (refitted once without points off it by more than 1.5 px) bows by at most
+    ``max_sagitta``."""
+    covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
+    if covered < min_support * length:
+        return None
+    tn = t / length - 0.5
+    for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
+        c2, c1, c0 = _polyfit(tn, off, 2)
+        res = off - ((c2 * tn + c1) * tn + c0)
+        good = np.abs(res) <= _INLIER_PX
+        if good.sum() < 5 or good.all():
+            break
+        tn, off = tn[good], off[good]
+    if abs(c2) / 4.0 > max_sagitta:
+        return None
+    return tn, off
+
+
 def straight_segments(
     segments: np.ndarray,
     centreline: np.ndarray,
@@ -178,14 +208,17 @@ def straight_segments(
     max_sagitta_px: float = 1.2,
     min_support: float = 0.5,
     extend_px: float = 1.2,
+    max_sagitta_rel: float = 0.0,
 ) -> np.ndarray:
     """Keep the segments whose supporting centre-line points lie on a straight line,
     refitted to those points.
 
     A Hough segment can be a chord of a curve.  The centre-line points within
     ``strip_px`` of a segment (and within its extent) are fitted with a parabola of
-    their offset against the position along the segment; the segment is kept when the
+    their offset against the position along the segment (only those within 1.5 px of
+    the median offset: the stroke's own points); the segment is kept when the
     parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
+    (or ``max_sagitta_rel * L``: a hand-drawn stroke bows a little along its length)
     and the points cover at least ``min_support`` of its length (3 px bins).
 
     Parameters
@@ -222,19 +255,19 @@ def straight_segments(
         t, off = t[sel], off[sel]
         if len(t) < 5:
             continue
-        covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
-        if covered < min_support * length:
+        # the stroke's own points: near the dominant offset, when the other points lie
+        # together well off it (a parallel stroke close by, merged into the band by the
+        # closing, pulls a plain fit off the line; a curve leaving a chord does not)
+        own = np.abs(off - np.median(off)) <= _INLIER_PX
+        others = off[~own]
+        if (own.sum() >= 5 and len(others) >= 5 and np.ptp(others) <= 2 * _INLIER_PX
+                and abs(np.median(others) - np.median(off)) >= 2 * _INLIER_PX):
+            t, off = t[own], off[own]
+        fit = _straight_fit(t, off, length, min_support,
+                            max(max_sagitta_px, max_sagitta_rel * length))
+        if fit is None:
             continue
-        tn = t / length - 0.5
-        for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
-            c2, c1, c0 = _polyfit(tn, off, 2)
-            res = off - ((c2 * tn + c1) * tn + c0)
-            good = np.abs(res) <= 1.5
-            if good.sum() < 5 or good.all():
-                break
-            tn, off = tn[good], off[good]
-        if abs(c2) / 4.0 > max_sagitta_px:
-            continue
+        tn, off = fit
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
         k1, k0 = _polyfit(tn, off, 1)
@@ -299,8 +332,9 @@ def split_at_junctions(
     by side share collinear edges that one stroke draws; the corner where the squares
     meet is where the other square's side ends.  The segment itself is kept whole (it
     may be one edge that another edge merely touches) and its pieces between
-    consecutive junctions (and its ends) are added; pieces shorter than
-    ``min_piece_px`` are dropped.
+    consecutive junctions (and its ends) are added, and those spanning two such pieces
+    (a stroke that ends on a square's side, a wheel's diameter, say, does not end its
+    edge there); pieces shorter than ``min_piece_px`` are dropped.
 
     Parameters
     ----------
@@ -339,9 +373,10 @@ def split_at_junctions(
         if not hit.any():
             continue
         cuts = np.unique(np.concatenate([[0.0], np.sort(t[hit]), [length[i]]]))
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-            if b - a >= min_piece_px:
-                pieces.append(np.concatenate([p[i] + a * u[i], p[i] + b * u[i]]))
+        for skip in (1, 2):
+            for a, b in zip(cuts[:-skip], cuts[skip:], strict=True):
+                if b - a >= min_piece_px and b - a < length[i] - 1e-9:
+                    pieces.append(np.concatenate([p[i] + a * u[i], p[i] + b * u[i]]))
     if not pieces:
         return segs.copy()
     return np.vstack([segs, np.array(pieces)])
