@@ -142,6 +142,9 @@ DRAWN_CIRCLE_SEARCH_REL = 0.1
 CORNER_MAX, CORNER_MIN_DISTANCE, CORNER_BLOCK = 200, 7.0, 3
 CORNER_RADIUS_FACTOR, CORNER_MIN_AREA, CORNER_MAX_SCORE = 1.6, 100.0, 1.0e6
 SCENE_CORNER_EDGE_PX = 2
+#: scenes: an eigenvalue corner is kept only this close (pixels) to a segment end; the
+#: detector also fires along edges on a textured table, where no vertex is
+SCENE_CORNER_END_PX = 6.0
 #: impulses above this share of the pixels are removed in scenes too
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
@@ -519,11 +522,24 @@ def corner_points(maps: EdgeMaps, found: Primitives, p: VisionParams, zoom: floa
     scores = score_contours(points, list(contours), radius_factor=CORNER_RADIUS_FACTOR,
                             min_contour_area=CORNER_MIN_AREA * zoom * zoom)
     corners = select_corners(points, scores, max_score=CORNER_MAX_SCORE * zoom * zoom)
+    if scene:
+        corners = _near_segment_ends(corners, found.segments, SCENE_CORNER_END_PX * zoom)
     if cp.junction_px > 0:
         corners = add_junctions(
             corners, line_junctions(found.segments, reach_px=cp.junction_px * zoom),
             CORNER_MIN_DISTANCE * zoom)
     return corners
+
+
+def _near_segment_ends(points: np.ndarray, segs: np.ndarray, reach_px: float) -> np.ndarray:
+    """The ``points`` within ``reach_px`` of an end of some segment (none without
+    segments): a vertex of an outline is where its sides end."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if not len(pts) or not len(segs):
+        return pts[:0]
+    ends = np.asarray(segs, dtype=np.float64).reshape(-1, 2)
+    d = np.hypot(pts[:, None, 0] - ends[None, :, 0], pts[:, None, 1] - ends[None, :, 1])
+    return pts[d.min(axis=1) <= reach_px]
 
 
 def textures_of(grey: np.ndarray, maps: EdgeMaps, band: np.ndarray, p: VisionParams,
