@@ -62,7 +62,12 @@ from hmlv.vision.operators.ellipses import (
     ridge_map,
     snap_to_sectors,
 )
-from hmlv.vision.operators.estimate import IMPULSE_LEVEL, ImageEstimate, estimate_image
+from hmlv.vision.operators.estimate import (
+    IMPULSE_LEVEL,
+    ImageEstimate,
+    estimate_image,
+    gradient_level,
+)
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
     close_corners,
@@ -149,6 +154,10 @@ SCENE_CORNER_END_PX = 6.0
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
 NOISE_LOW, NOISE_HIGH = 1.0, 3.0
+#: scenes: Canny thresholds are at least this many times the smoothed image's median
+#: gradient (:func:`~hmlv.vision.operators.estimate.gradient_level`, the table's
+#: texture), so the preset's thresholds are floors for a plain table
+TEXTURE_LOW, TEXTURE_HIGH = 1.2, 3.5
 
 
 def parse_roi(text: str | None) -> tuple[int, int, int, int] | None:
@@ -316,12 +325,16 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
     grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
     each channel of the smoothed colour image (``colour``, the view's pixels; grey
-    images fall back to grey Canny), combined.
+    images fall back to grey Canny), combined, with thresholds raised to the table's
+    texture (:data:`TEXTURE_LOW`, :data:`TEXTURE_HIGH`).
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
     colour_smooth = gaussian_smooth(colour, ksize=k) if colour is not None else None
     low, high = _canny_thresholds(p, estimate)
+    if p.pipeline == "scene":
+        level = gradient_level(colour_smooth if colour_smooth is not None else smooth)
+        low, high = max(low, TEXTURE_LOW * level), max(high, TEXTURE_HIGH * level)
     if p.pipeline == "scene" and colour_smooth is not None:
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking"]
+           "jpeg_blocking", "gradient_level"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -110,6 +110,33 @@ def jpeg_blocking(grey: np.ndarray) -> float:
         off = np.delete(d, np.s_[7::8]).mean()
         ratios.append((on + 1e-3) / (off + 1e-3))
     return float(np.mean(ratios)) if ratios else 1.0
+
+
+def gradient_level(smooth: np.ndarray) -> float:
+    """Median gradient magnitude of a smoothed image: how busy its background is.
+
+    The L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), taken per pixel on the
+    channel where it is largest, on every other pixel of every other row.  Objects
+    cover a minority of a table-top scene, so the median is the table's own texture
+    (wood grain, granite, render noise): about 0 on a plain table, 8-12 on granite
+    after a 9 x 9 Gaussian.
+
+    Examples
+    --------
+    >>> flat = np.full((40, 40, 3), 120, np.uint8)
+    >>> gradient_level(flat)
+    0.0
+    >>> rng = np.random.default_rng(0)
+    >>> gradient_level(rng.integers(0, 255, (40, 40), dtype=np.uint8)) > 100
+    True
+    """
+    g = smooth.astype(np.float32)
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1:2, 1:-1:2]
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1:2, 1:-1:2]
+    mag = np.abs(gx) + np.abs(gy)
+    if mag.ndim == 3:
+        mag = mag.max(axis=2)
+    return float(np.median(mag)) if mag.size else 0.0
 
 
 def stroke_width(ink: np.ndarray) -> float:
