@@ -41,7 +41,7 @@ from hmlv.vision.io import as_grey
 from hmlv.vision.operators.circle_refine import refine_circles, supported_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
-from hmlv.vision.operators.colour_edges import canny_lab
+from hmlv.vision.operators.colour_edges import canny_lab, drop_short_chains
 from hmlv.vision.operators.corners import (
     add_junctions,
     eigen_corners,
@@ -67,6 +67,7 @@ from hmlv.vision.operators.estimate import (
     ImageEstimate,
     estimate_image,
     gradient_level,
+    local_gradient,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
@@ -158,6 +159,10 @@ NOISE_LOW, NOISE_HIGH = 1.0, 3.0
 #: gradient (:func:`~hmlv.vision.operators.estimate.gradient_level`, the table's
 #: texture), so the preset's thresholds are floors for a plain table
 TEXTURE_LOW, TEXTURE_HIGH = 1.2, 3.5
+#: scenes: an edge pixel stays only where the gradient is this many times its mean
+#: over a window of this many pixels: a table's texture coarsens towards the camera,
+#: which one threshold for the whole image cannot follow
+LOCAL_CONTRAST, LOCAL_WINDOW_PX = 2.0, 41
 
 
 def parse_roi(text: str | None) -> tuple[int, int, int, int] | None:
@@ -339,6 +344,12 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:
         edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
+    if p.pipeline == "scene":
+        mag, local = local_gradient(colour_smooth if colour_smooth is not None else smooth,
+                                    round(LOCAL_WINDOW_PX * p.zoom))
+        edges = np.where(mag >= LOCAL_CONTRAST * local, edges, 0).astype(np.uint8)
+        # a chain shorter than the shortest side looked for is table texture
+        edges = drop_short_chains(edges, round(p.hough_lines.min_length * p.zoom))
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
     closed = band
     close = p.ellipses.close_px

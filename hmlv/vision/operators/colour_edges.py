@@ -16,7 +16,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["lab_chroma_image", "canny_lab"]
+__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains"]
 
 
 def lab_chroma_image(
@@ -86,3 +86,27 @@ def canny_lab(
         apertureSize=aperture,
         L2gradient=l2_gradient,
     )
+
+
+def drop_short_chains(edges: np.ndarray, min_pixels: int) -> np.ndarray:
+    """``edges`` without the 8-connected chains of fewer than ``min_pixels`` pixels.
+
+    A textured table (granite, wood grain) leaves many short edge fragments that no
+    straight side or outline of the length looked for can come from; the polygon and
+    ellipse fits would otherwise examine every one of them.
+
+    Examples
+    --------
+    >>> e = np.zeros((10, 30), np.uint8)
+    >>> e[2, 1:4] = 255
+    >>> e[6, 5:25] = 255
+    >>> int(drop_short_chains(e, 10).sum() // 255)
+    20
+    """
+    if min_pixels <= 1 or not edges.any():
+        return edges
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(
+        (edges > 0).astype(np.uint8), connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
+    keep[0] = False
+    return np.where(keep[labels], edges, 0).astype(edges.dtype)

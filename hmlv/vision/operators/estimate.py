@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "gradient_level"]
+           "jpeg_blocking", "gradient_level", "local_gradient"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -112,6 +112,25 @@ def jpeg_blocking(grey: np.ndarray) -> float:
     return float(np.mean(ratios)) if ratios else 1.0
 
 
+def _gradient_magnitude(smooth: np.ndarray, step: int) -> np.ndarray:
+    """L1 Sobel magnitude, largest over the channels, on every ``step``-th pixel."""
+    g = smooth.astype(np.float32)
+    sl = np.s_[1:-1:step, 1:-1:step] if step > 1 else np.s_[:, :]
+    mag = np.abs(cv2.Sobel(g, cv2.CV_32F, 1, 0)[sl]) + np.abs(cv2.Sobel(g, cv2.CV_32F, 0, 1)[sl])
+    return mag.max(axis=2) if mag.ndim == 3 else mag
+
+
+def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient magnitude of a smoothed image and its mean over ``window_px`` squares.
+
+    Returns ``(magnitude, local mean)``, both ``float32[h, w]``: the table's texture
+    where it is coarse (near the camera) and fine (far away) alike.
+    """
+    mag = _gradient_magnitude(smooth, 1)
+    k = max(3, int(window_px) | 1)
+    return mag, cv2.blur(mag, (k, k), borderType=cv2.BORDER_REFLECT)
+
+
 def gradient_level(smooth: np.ndarray) -> float:
     """Median gradient magnitude of a smoothed image: how busy its background is.
 
@@ -130,12 +149,7 @@ def gradient_level(smooth: np.ndarray) -> float:
     >>> gradient_level(rng.integers(0, 255, (40, 40), dtype=np.uint8)) > 100
     True
     """
-    g = smooth.astype(np.float32)
-    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1:2, 1:-1:2]
-    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1:2, 1:-1:2]
-    mag = np.abs(gx) + np.abs(gy)
-    if mag.ndim == 3:
-        mag = mag.max(axis=2)
+    mag = _gradient_magnitude(smooth, 2)
     return float(np.median(mag)) if mag.size else 0.0
 
 
