@@ -66,7 +66,6 @@ from hmlv.vision.operators.estimate import (
     IMPULSE_LEVEL,
     ImageEstimate,
     estimate_image,
-    gradient_level,
     local_gradient,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -155,10 +154,6 @@ SCENE_CORNER_END_PX = 6.0
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
 NOISE_LOW, NOISE_HIGH = 1.0, 3.0
-#: scenes: Canny thresholds are at least this many times the smoothed image's median
-#: gradient (:func:`~hmlv.vision.operators.estimate.gradient_level`, the table's
-#: texture), so the preset's thresholds are floors for a plain table
-TEXTURE_LOW, TEXTURE_HIGH = 1.2, 3.5
 #: scenes: an edge pixel stays only where the gradient is this many times its mean
 #: over a window of this many pixels: a table's texture coarsens towards the camera,
 #: which one threshold for the whole image cannot follow
@@ -330,16 +325,13 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
     grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
     each channel of the smoothed colour image (``colour``, the view's pixels; grey
-    images fall back to grey Canny), combined, with thresholds raised to the table's
-    texture (:data:`TEXTURE_LOW`, :data:`TEXTURE_HIGH`).
+    images fall back to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times
+    their local mean gradient and chains shorter than the shortest side are dropped.
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
     colour_smooth = gaussian_smooth(colour, ksize=k) if colour is not None else None
     low, high = _canny_thresholds(p, estimate)
-    if p.pipeline == "scene":
-        level = gradient_level(colour_smooth if colour_smooth is not None else smooth)
-        low, high = max(low, TEXTURE_LOW * level), max(high, TEXTURE_HIGH * level)
     if p.pipeline == "scene" and colour_smooth is not None:
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:

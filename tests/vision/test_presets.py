@@ -41,8 +41,9 @@ def test_table_4_1_values():
         5,
     )
     icub_i, icub_a = load_preset("icub"), load_preset("icub", relaxed=True)
-    # the scene pipeline's colour Canny thresholds; Table 4.1's are kept for reference
-    assert (icub_i.params.canny.low, icub_i.params.canny.high) == (10, 40)
+    # the scene pipeline's colour Canny thresholds (texture is dropped by the local
+    # gradient test); Table 4.1's are kept for reference
+    assert (icub_i.params.canny.low, icub_i.params.canny.high) == (8, 24)
     assert icub_i.params.hough_lines.min_length == 15 and icub_a.params.hough_lines.min_length == 12
     assert not icub_i.params.corners.enabled and icub_a.params.corners.enabled
     assert icub_a.params.corners.quality == 0.007

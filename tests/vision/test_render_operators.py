@@ -177,7 +177,8 @@ def test_icub_preset_on_a_drawn_cube_and_ball():
             edges.add((min(a, b), max(a, b)))
     assert len(edges) == 9
     for edge in edges:
-        assert any(segment_matches(ln, np.array(edge, float), px=3, deg=3) for ln in lines), edge
+        # 4 px: where three faces meet, a side may run a few pixels into the vertex
+        assert any(segment_matches(ln, np.array(edge, float), px=4, deg=3) for ln in lines), edge
     assert len(lines) <= 12
     balls = [s for s in layer0.sectors.values() if s.full and math.dist(s.center, (470, 220)) <= 2]
     assert len(balls) == 1

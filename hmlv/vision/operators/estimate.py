@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "gradient_level", "local_gradient"]
+           "jpeg_blocking", "local_gradient"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -129,28 +129,6 @@ def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.n
     mag = _gradient_magnitude(smooth, 1)
     k = max(3, int(window_px) | 1)
     return mag, cv2.blur(mag, (k, k), borderType=cv2.BORDER_REFLECT)
-
-
-def gradient_level(smooth: np.ndarray) -> float:
-    """Median gradient magnitude of a smoothed image: how busy its background is.
-
-    The L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), taken per pixel on the
-    channel where it is largest, on every other pixel of every other row.  Objects
-    cover a minority of a table-top scene, so the median is the table's own texture
-    (wood grain, granite, render noise): about 0 on a plain table, 8-12 on granite
-    after a 9 x 9 Gaussian.
-
-    Examples
-    --------
-    >>> flat = np.full((40, 40, 3), 120, np.uint8)
-    >>> gradient_level(flat)
-    0.0
-    >>> rng = np.random.default_rng(0)
-    >>> gradient_level(rng.integers(0, 255, (40, 40), dtype=np.uint8)) > 100
-    True
-    """
-    mag = _gradient_magnitude(smooth, 2)
-    return float(np.median(mag)) if mag.size else 0.0
 
 
 def stroke_width(ink: np.ndarray) -> float:
