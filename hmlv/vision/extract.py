@@ -150,6 +150,10 @@ SCENE_CORNER_EDGE_PX = 2
 #: scenes: an eigenvalue corner is kept only this close (pixels) to a segment end; the
 #: detector also fires along edges on a textured table, where no vertex is
 SCENE_CORNER_END_PX = 6.0
+#: scenes: a segment whose end stops this short (pixels) of another segment's interior,
+#: meeting it at 30 degrees or more, makes a vertex where its line crosses the other (an
+#: edge between two equally lit faces fades before the side it ends on)
+SCENE_T_REACH_PX, SCENE_T_MIN_DEG = 20.0, 30.0
 #: impulses above this share of the pixels are removed in scenes too
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
@@ -541,21 +545,66 @@ def corner_points(maps: EdgeMaps, found: Primitives, p: VisionParams, zoom: floa
     if scene:
         corners = _near_segment_ends(corners, found.segments, SCENE_CORNER_END_PX * zoom)
     if cp.junction_px > 0:
-        corners = add_junctions(
-            corners, line_junctions(found.segments, reach_px=cp.junction_px * zoom),
-            CORNER_MIN_DISTANCE * zoom)
+        junctions = line_junctions(found.segments, reach_px=cp.junction_px * zoom)
+        if scene:
+            tees = end_on_segments(found.segments, reach_px=SCENE_T_REACH_PX * zoom,
+                                   min_angle_deg=SCENE_T_MIN_DEG)
+            junctions = np.vstack([junctions, _near_segment_ends(
+                tees, junctions, CORNER_MIN_DISTANCE * zoom, far=True)])
+        corners = add_junctions(corners, junctions, CORNER_MIN_DISTANCE * zoom)
     return corners
 
 
-def _near_segment_ends(points: np.ndarray, segs: np.ndarray, reach_px: float) -> np.ndarray:
+def end_on_segments(segs: np.ndarray, *, reach_px: float, min_angle_deg: float) -> np.ndarray:
+    """Where segment ends stopping short of (or just past) another segment's interior
+    meet it: the crossing of the two lines, ``float[m, 2]``.
+
+    The crossing must lie within ``reach_px`` of the end, beyond 0 along the segment
+    from its other end (the end moves on, not back), and inside the other segment
+    away from its ends by ``reach_px`` (ends meeting ends are :func:`line_junctions`).
+
+    Examples
+    --------
+    >>> segs = np.array([[0.0, 0, 100, 0], [50.0, 8, 50, 60]])
+    >>> end_on_segments(segs, reach_px=10, min_angle_deg=30).round(1).tolist()
+    [[50.0, 0.0]]
+    """
+    s = np.asarray(segs, dtype=np.float64).reshape(-1, 4)
+    out: list[np.ndarray] = []
+    if len(s) < 2:
+        return np.zeros((0, 2))
+    d = s[:, 2:] - s[:, :2]
+    length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+    u = d / length[:, None]
+    sin_min = math.sin(math.radians(min_angle_deg))
+    for i in range(len(s)):
+        for end, direction in ((s[i, 2:], u[i]), (s[i, :2], -u[i])):
+            for j in range(len(s)):
+                if j == i:
+                    continue
+                cross = direction[0] * u[j, 1] - direction[1] * u[j, 0]
+                if abs(cross) < sin_min:
+                    continue
+                w = s[j, :2] - end
+                t = (w[0] * u[j, 1] - w[1] * u[j, 0]) / cross      # along this segment
+                r = (w[0] * direction[1] - w[1] * direction[0]) / cross  # along the other
+                if -reach_px <= t <= reach_px and reach_px <= r <= length[j] - reach_px:
+                    out.append(end + t * direction)
+    return np.array(out).reshape(-1, 2)
+
+
+def _near_segment_ends(points: np.ndarray, segs: np.ndarray, reach_px: float,
+                       far: bool = False) -> np.ndarray:
     """The ``points`` within ``reach_px`` of an end of some segment (none without
-    segments): a vertex of an outline is where its sides end."""
+    segments): a vertex of an outline is where its sides end.  ``segs`` may also be
+    ``[n, 2]`` points.  ``far``: the points farther than that from every end instead."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     if not len(pts) or not len(segs):
-        return pts[:0]
+        return pts if far else pts[:0]
     ends = np.asarray(segs, dtype=np.float64).reshape(-1, 2)
     d = np.hypot(pts[:, None, 0] - ends[None, :, 0], pts[:, None, 1] - ends[None, :, 1])
-    return pts[d.min(axis=1) <= reach_px]
+    near = d.min(axis=1) <= reach_px
+    return pts[~near] if far else pts[near]
 
 
 def textures_of(grey: np.ndarray, maps: EdgeMaps, band: np.ndarray, p: VisionParams,

@@ -61,3 +61,14 @@ def test_cube_on_granite_gives_its_sides_and_vertex_corners():
     # at least six of the seven vertices are corners, and most corners are vertices
     assert sum(min(math.dist(c, v) for c in corners) <= 6 for v in vertices) >= 6
     assert sum(d <= 8 for d in near) >= 0.7 * len(corners)
+
+
+def test_edge_stopping_short_of_a_side_gives_a_vertex():
+    from hmlv.vision.extract import end_on_segments
+
+    # a face edge fading 15 px before the cube's side it runs into, and one too far
+    segs = np.array([[0.0, 0.0, 0.0, 120.0], [-60.0, 50.0, -15.0, 50.0],
+                     [-90.0, 20.0, -40.0, 20.0]])
+    tees = end_on_segments(segs, reach_px=20.0, min_angle_deg=30.0)
+    assert tees.shape == (1, 2)
+    assert math.dist(tuple(tees[0]), (0.0, 50.0)) < 1e-6
