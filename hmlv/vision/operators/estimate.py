@@ -112,12 +112,16 @@ def jpeg_blocking(grey: np.ndarray) -> float:
     return float(np.mean(ratios)) if ratios else 1.0
 
 
-def _gradient_magnitude(smooth: np.ndarray, step: int) -> np.ndarray:
-    """L1 Sobel magnitude, largest over the channels, on every ``step``-th pixel."""
-    g = smooth.astype(np.float32)
-    sl = np.s_[1:-1:step, 1:-1:step] if step > 1 else np.s_[:, :]
-    mag = np.abs(cv2.Sobel(g, cv2.CV_32F, 1, 0)[sl]) + np.abs(cv2.Sobel(g, cv2.CV_32F, 0, 1)[sl])
-    return mag.max(axis=2) if mag.ndim == 3 else mag
+def _gradient_magnitude(smooth: np.ndarray) -> np.ndarray:
+    """L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), largest over the channels."""
+    mag = cv2.add(np.abs(cv2.Sobel(smooth, cv2.CV_32F, 1, 0)),
+                  np.abs(cv2.Sobel(smooth, cv2.CV_32F, 0, 1)))
+    if mag.ndim == 3:
+        planes = cv2.split(mag)
+        mag = planes[0]
+        for plane in planes[1:]:
+            mag = np.maximum(mag, plane)
+    return mag
 
 
 def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.ndarray]:
@@ -126,7 +130,7 @@ def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.n
     Returns ``(magnitude, local mean)``, both ``float32[h, w]``: the table's texture
     where it is coarse (near the camera) and fine (far away) alike.
     """
-    mag = _gradient_magnitude(smooth, 1)
+    mag = _gradient_magnitude(smooth)
     k = max(3, int(window_px) | 1)
     return mag, cv2.blur(mag, (k, k), borderType=cv2.BORDER_REFLECT)
 
