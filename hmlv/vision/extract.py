@@ -158,10 +158,11 @@ SCENE_T_REACH_PX, SCENE_T_MIN_DEG = 20.0, 30.0
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
 NOISE_LOW, NOISE_HIGH = 1.0, 3.0
-#: scenes: the window (pixels) of the local mean gradient that ``canny.local_contrast``
-#: compares with: a table's texture coarsens towards the camera, which one threshold for
-#: the whole image cannot follow
-LOCAL_WINDOW_PX = 41
+#: scenes: an edge pixel stays only where the gradient is this many times its local
+#: level over a window of this many pixels
+#: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
+#: towards the camera, which one threshold for the whole image cannot follow
+LOCAL_CONTRAST, LOCAL_WINDOW_PX = 2.5, 41
 
 
 def parse_roi(text: str | None) -> tuple[int, int, int, int] | None:
@@ -329,8 +330,8 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
     grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
     each channel of the smoothed colour image (``colour``, the view's pixels; grey
-    images fall back to grey Canny), combined; edge pixels below ``canny.local_contrast`` times
-    their local mean gradient and chains shorter than the shortest side are dropped.
+    images fall back to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times
+    their local gradient level and chains shorter than the shortest side are dropped.
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
@@ -340,11 +341,10 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:
         edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
-    if p.pipeline == "scene" and p.canny.local_contrast > 0:
+    if p.pipeline == "scene":
         mag, local = local_gradient(colour_smooth if colour_smooth is not None else smooth,
                                     round(LOCAL_WINDOW_PX * p.zoom))
-        edges = np.where(mag >= p.canny.local_contrast * local, edges, 0).astype(np.uint8)
-    if p.pipeline == "scene":
+        edges = np.where(mag >= LOCAL_CONTRAST * local, edges, 0).astype(np.uint8)
         # a chain shorter than the shortest side looked for is table texture
         edges = drop_short_chains(edges, round(p.hough_lines.min_length * p.zoom))
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)

@@ -78,9 +78,6 @@ class CannyParams:
     high: float = 70.0
     #: Sobel aperture of Canny's gradient: 3, 5 or 7
     aperture: int = 3
-    #: scenes: an edge pixel is kept only where the gradient reaches this many times its
-    #: mean over a 41 px window (a table's texture coarsening towards the camera); 0 keeps all
-    local_contrast: float = 0.0
 
 
 @dataclass(frozen=True)

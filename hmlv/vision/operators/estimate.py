@@ -22,6 +22,9 @@ __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction"
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
+#: :func:`local_gradient`: the magnitude is capped at this many times its image median,
+#: and at no less than this floor, before its local mean is taken
+LEVEL_CAP, LEVEL_FLOOR = 3.0, 8.0
 
 
 @dataclass(frozen=True)
@@ -125,14 +128,18 @@ def _gradient_magnitude(smooth: np.ndarray) -> np.ndarray:
 
 
 def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gradient magnitude of a smoothed image and its mean over ``window_px`` squares.
+    """Gradient magnitude of a smoothed image and its local level.
 
-    Returns ``(magnitude, local mean)``, both ``float32[h, w]``: the table's texture
-    where it is coarse (near the camera) and fine (far away) alike.
+    Returns ``(magnitude, level)``, both ``float32[h, w]``: ``level`` is the mean over
+    ``window_px`` squares of the magnitude capped at :data:`LEVEL_CAP` times its median
+    over the image (at least :data:`LEVEL_FLOOR`), so the table's texture counts where
+    it is coarse (near the camera) and fine (far away) alike, while an object's few
+    strong outline edges do not raise the level of the weak edges beside them.
     """
     mag = _gradient_magnitude(smooth)
+    cap = max(LEVEL_FLOOR, LEVEL_CAP * float(np.median(mag[::2, ::2])))
     k = max(3, int(window_px) | 1)
-    return mag, cv2.blur(mag, (k, k), borderType=cv2.BORDER_REFLECT)
+    return mag, cv2.blur(np.minimum(mag, cap), (k, k), borderType=cv2.BORDER_REFLECT)
 
 
 def stroke_width(ink: np.ndarray) -> float:
