@@ -41,7 +41,7 @@ from hmlv.vision.io import as_grey
 from hmlv.vision.operators.circle_refine import refine_circles, supported_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
-from hmlv.vision.operators.colour_edges import canny_lab
+from hmlv.vision.operators.colour_edges import canny_lab, drop_short_chains
 from hmlv.vision.operators.corners import (
     add_junctions,
     eigen_corners,
@@ -63,7 +63,12 @@ from hmlv.vision.operators.ellipses import (
     snap_to_sectors,
     split_at_diameters,
 )
-from hmlv.vision.operators.estimate import IMPULSE_LEVEL, ImageEstimate, estimate_image
+from hmlv.vision.operators.estimate import (
+    IMPULSE_LEVEL,
+    ImageEstimate,
+    estimate_image,
+    local_gradient,
+)
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
     close_corners,
@@ -148,10 +153,22 @@ DRAWN_CIRCLE_SEARCH_REL = 0.1
 CORNER_MAX, CORNER_MIN_DISTANCE, CORNER_BLOCK = 200, 7.0, 3
 CORNER_RADIUS_FACTOR, CORNER_MIN_AREA, CORNER_MAX_SCORE = 1.6, 100.0, 1.0e6
 SCENE_CORNER_EDGE_PX = 2
+#: scenes: an eigenvalue corner is kept only this close (pixels) to a segment end; the
+#: detector also fires along edges on a textured table, where no vertex is
+SCENE_CORNER_END_PX = 6.0
+#: scenes: a segment whose end stops this short (pixels) of another segment's interior,
+#: meeting it at 30 degrees or more, makes a vertex where its line crosses the other (an
+#: edge between two equally lit faces fades before the side it ends on)
+SCENE_T_REACH_PX, SCENE_T_MIN_DEG = 20.0, 30.0
 #: impulses above this share of the pixels are removed in scenes too
 SCENE_IMPULSE_SHARE = 5e-4
 #: Canny thresholds are at least this many times the measured Gaussian noise sigma
 NOISE_LOW, NOISE_HIGH = 1.0, 3.0
+#: scenes: an edge pixel stays only where the gradient is this many times its local
+#: level over a window of this many pixels
+#: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
+#: towards the camera, which one threshold for the whole image cannot follow
+LOCAL_CONTRAST, LOCAL_WINDOW_PX = 2.5, 41
 
 
 def parse_roi(text: str | None) -> tuple[int, int, int, int] | None:
@@ -322,7 +339,8 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
     grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
     each channel of the smoothed colour image (``colour``, the view's pixels; grey
-    images fall back to grey Canny), combined.
+    images fall back to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times
+    their local gradient level and chains shorter than the shortest side are dropped.
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
@@ -332,6 +350,12 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:
         edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
+    if p.pipeline == "scene":
+        mag, local = local_gradient(colour_smooth if colour_smooth is not None else smooth,
+                                    round(LOCAL_WINDOW_PX * p.zoom))
+        edges = np.where(mag >= LOCAL_CONTRAST * local, edges, 0).astype(np.uint8)
+        # a chain shorter than the shortest side looked for is table texture
+        edges = drop_short_chains(edges, round(p.hough_lines.min_length * p.zoom))
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
     closed = band
     close = p.ellipses.close_px
@@ -529,11 +553,69 @@ def corner_points(maps: EdgeMaps, found: Primitives, p: VisionParams, zoom: floa
     scores = score_contours(points, list(contours), radius_factor=CORNER_RADIUS_FACTOR,
                             min_contour_area=CORNER_MIN_AREA * zoom * zoom)
     corners = select_corners(points, scores, max_score=CORNER_MAX_SCORE * zoom * zoom)
+    if scene:
+        corners = _near_segment_ends(corners, found.segments, SCENE_CORNER_END_PX * zoom)
     if cp.junction_px > 0:
-        corners = add_junctions(
-            corners, line_junctions(found.segments, reach_px=cp.junction_px * zoom),
-            CORNER_MIN_DISTANCE * zoom)
+        junctions = line_junctions(found.segments, reach_px=cp.junction_px * zoom)
+        if scene:
+            tees = end_on_segments(found.segments, reach_px=SCENE_T_REACH_PX * zoom,
+                                   min_angle_deg=SCENE_T_MIN_DEG)
+            junctions = np.vstack([junctions, _near_segment_ends(
+                tees, junctions, CORNER_MIN_DISTANCE * zoom, far=True)])
+        corners = add_junctions(corners, junctions, CORNER_MIN_DISTANCE * zoom)
     return corners
+
+
+def end_on_segments(segs: np.ndarray, *, reach_px: float, min_angle_deg: float) -> np.ndarray:
+    """Where segment ends stopping short of (or just past) another segment's interior
+    meet it: the crossing of the two lines, ``float[m, 2]``.
+
+    The crossing must lie within ``reach_px`` of the end, beyond 0 along the segment
+    from its other end (the end moves on, not back), and inside the other segment
+    away from its ends by ``reach_px`` (ends meeting ends are :func:`line_junctions`).
+
+    Examples
+    --------
+    >>> segs = np.array([[0.0, 0, 100, 0], [50.0, 8, 50, 60]])
+    >>> end_on_segments(segs, reach_px=10, min_angle_deg=30).round(1).tolist()
+    [[50.0, 0.0]]
+    """
+    s = np.asarray(segs, dtype=np.float64).reshape(-1, 4)
+    out: list[np.ndarray] = []
+    if len(s) < 2:
+        return np.zeros((0, 2))
+    d = s[:, 2:] - s[:, :2]
+    length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+    u = d / length[:, None]
+    sin_min = math.sin(math.radians(min_angle_deg))
+    for i in range(len(s)):
+        for end, direction in ((s[i, 2:], u[i]), (s[i, :2], -u[i])):
+            for j in range(len(s)):
+                if j == i:
+                    continue
+                cross = direction[0] * u[j, 1] - direction[1] * u[j, 0]
+                if abs(cross) < sin_min:
+                    continue
+                w = s[j, :2] - end
+                t = (w[0] * u[j, 1] - w[1] * u[j, 0]) / cross      # along this segment
+                r = (w[0] * direction[1] - w[1] * direction[0]) / cross  # along the other
+                if -reach_px <= t <= reach_px and reach_px <= r <= length[j] - reach_px:
+                    out.append(end + t * direction)
+    return np.array(out).reshape(-1, 2)
+
+
+def _near_segment_ends(points: np.ndarray, segs: np.ndarray, reach_px: float,
+                       far: bool = False) -> np.ndarray:
+    """The ``points`` within ``reach_px`` of an end of some segment (none without
+    segments): a vertex of an outline is where its sides end.  ``segs`` may also be
+    ``[n, 2]`` points.  ``far``: the points farther than that from every end instead."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if not len(pts) or not len(segs):
+        return pts if far else pts[:0]
+    ends = np.asarray(segs, dtype=np.float64).reshape(-1, 2)
+    d = np.hypot(pts[:, None, 0] - ends[None, :, 0], pts[:, None, 1] - ends[None, :, 1])
+    near = d.min(axis=1) <= reach_px
+    return pts[~near] if far else pts[near]
 
 
 def textures_of(grey: np.ndarray, maps: EdgeMaps, band: np.ndarray, p: VisionParams,

@@ -18,10 +18,13 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking"]
+           "jpeg_blocking", "local_gradient"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
+#: :func:`local_gradient`: the magnitude is capped at this many times its image median,
+#: and at no less than this floor, before its local mean is taken
+LEVEL_CAP, LEVEL_FLOOR = 3.0, 8.0
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,33 @@ def jpeg_blocking(grey: np.ndarray) -> float:
         off = np.delete(d, np.s_[7::8]).mean()
         ratios.append((on + 1e-3) / (off + 1e-3))
     return float(np.mean(ratios)) if ratios else 1.0
+
+
+def _gradient_magnitude(smooth: np.ndarray) -> np.ndarray:
+    """L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), largest over the channels."""
+    mag = cv2.add(np.abs(cv2.Sobel(smooth, cv2.CV_32F, 1, 0)),
+                  np.abs(cv2.Sobel(smooth, cv2.CV_32F, 0, 1)))
+    if mag.ndim == 3:
+        planes = cv2.split(mag)
+        mag = planes[0]
+        for plane in planes[1:]:
+            mag = np.maximum(mag, plane)
+    return mag
+
+
+def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient magnitude of a smoothed image and its local level.
+
+    Returns ``(magnitude, level)``, both ``float32[h, w]``: ``level`` is the mean over
+    ``window_px`` squares of the magnitude capped at :data:`LEVEL_CAP` times its median
+    over the image (at least :data:`LEVEL_FLOOR`), so the table's texture counts where
+    it is coarse (near the camera) and fine (far away) alike, while an object's few
+    strong outline edges do not raise the level of the weak edges beside them.
+    """
+    mag = _gradient_magnitude(smooth)
+    cap = max(LEVEL_FLOOR, LEVEL_CAP * float(np.median(mag[::2, ::2])))
+    k = max(3, int(window_px) | 1)
+    return mag, cv2.blur(np.minimum(mag, cap), (k, k), borderType=cv2.BORDER_REFLECT)
 
 
 def stroke_width(ink: np.ndarray) -> float:
