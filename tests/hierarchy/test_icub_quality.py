@@ -256,7 +256,9 @@ def test_runner_cap_keeps_the_best_supported_corner_pairs():
 
     model = load_model("icub")
     # the global cap alone (the per-region cap is tested below)
-    rule = replace(model.manifest.interface, region_cell=None, max_parts_per_region=None)
+    # and a cap under the view's number of corner pairs, so that the cap has to choose
+    rule = replace(model.manifest.interface, region_cell=None, max_parts_per_region=None,
+                   max_parts=80)
     model = replace(model, manifest=replace(model.manifest, interface=rule))
     result = detect(str(path), model)
     problem = result.passes[-1].problems[0]
