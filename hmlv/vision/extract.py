@@ -132,6 +132,9 @@ CORNER_REACH_PX = 24.0
 #: drawings: a line is cut to its longest run on the drawing (grown by this many
 #: pixels) and dropped when that run is less than this share of its span on it
 BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
+#: drawings: gaps in a broken stroke up to this many stroke widths (and at most
+#: :data:`GAP_REL` of the shorter run beside them) count as drawn in that run
+GAP_STROKES, GAP_REL = 6.0, 0.5
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
 #: scenes: joined sides: largest end gap and distance from the other's line (pixels)
@@ -416,7 +419,8 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     if len(segs):
         r = max(0, round(BAND_GROW_PX * s))
         near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        segs, share = longest_on_band(segs, near)
+        segs, share = longest_on_band(segs, near, gap_rel=GAP_REL,
+                                      max_gap_px=GAP_STROKES * estimate.stroke_px * zoom)
         segs = segs[share >= MIN_BAND_SHARE]
     segs, found, curves = _curves_joined_to_lines(maps, closed, ridge, segs, p, zoom, erase,
                                                   fit)

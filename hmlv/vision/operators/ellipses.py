@@ -385,6 +385,8 @@ def fit_sectors(
             continue
         if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
             continue
+        if end - start < _CLOSED_DEG and _polyline(raw, center, (a, b), ang):
+            continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
@@ -432,6 +434,35 @@ def _polygon(pts: np.ndarray, center, axes, angle: float) -> bool:
     to_poly = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
     to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
     return bool(to_poly < POLYGON_RATIO * to_ellipse)
+
+
+#: an open curve is a corner when its points, ordered along the fitted ellipse, lie at
+#: most :data:`POLYGON_RATIO` times as far from a path of at most this many straight
+#: pieces (Douglas-Peucker, tolerance 5 % of the path's length) as from the ellipse
+_OPEN_PIECES = 3
+
+
+def _polyline(pts: np.ndarray, center, axes, angle: float) -> bool:
+    """Whether an open curve's points are a corner of straight strokes rather than an arc
+    (an L or a hooked stroke end that an ellipse fits within its residual bound)."""
+    f = _to_frame(pts, center, angle)
+    t = np.arctan2(f[:, 1] / axes[1], f[:, 0] / axes[0])
+    gap = np.diff(np.sort(t), append=np.sort(t)[0] + 2 * np.pi)
+    # start the ordering after the largest angular gap (the arc's missing part)
+    t0 = np.sort(t)[int(np.argmax(gap))]
+    order = np.argsort(np.mod(t - t0 - 1e-9, 2 * np.pi))
+    path = pts[order].astype(np.float32).reshape(-1, 1, 2)
+    poly = cv2.approxPolyDP(path, 0.05 * cv2.arcLength(path, False), False).reshape(-1, 2)
+    if not 2 <= len(poly) - 1 <= _OPEN_PIECES:
+        return False
+    p0 = poly[:-1].astype(np.float64)
+    d = poly[1:].astype(np.float64) - p0
+    rel = pts[:, None, :] - p0[None, :, :]
+    s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    off = rel - s[..., None] * d[None, :, :]
+    to_path = np.sqrt(np.mean(np.min((off ** 2).sum(axis=2), axis=1)))
+    to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
+    return bool(to_path < POLYGON_RATIO * to_ellipse)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:

@@ -456,7 +456,8 @@ def close_corners(
 
 
 
-def longest_on_band(segments: np.ndarray, band: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def longest_on_band(segments: np.ndarray, band: np.ndarray, *, max_gap_px: float = 0.0,
+                    gap_rel: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """The longest unbroken run of each segment on a drawn band, and its share.
 
     Each segment is sampled every pixel (ends included) and the samples are rounded to
@@ -500,9 +501,30 @@ def longest_on_band(segments: np.ndarray, band: np.ndarray) -> tuple[np.ndarray,
         # runs of consecutive on-band samples: starts where the previous one is off
         edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
         starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        if max_gap_px > 0 and len(starts) > 1:
+            starts, stops = _bridge_gaps(starts, stops, max_gap_px, gap_rel)
         k = int(np.argmax(stops - starts))
         lo, hi = int(starts[k]), int(stops[k]) - 1
         share[i] = (hi - lo + 1) / (hits[-1] - hits[0] + 1)
         a, b = t[lo], t[hi]
         segs[i] = (x1 + a * (x2 - x1), y1 + a * (y2 - y1), x1 + b * (x2 - x1), y1 + b * (y2 - y1))
     return segs, share
+
+
+def _bridge_gaps(starts: np.ndarray, stops: np.ndarray, max_gap: float,
+                 gap_rel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Runs ``[starts[i], stops[i])`` joined across gaps of at most ``max_gap`` samples
+    and at most ``gap_rel`` times the shorter neighbouring run (shortest gap first)."""
+    runs = [[int(a), int(b)] for a, b in zip(starts, stops, strict=True)]
+    while len(runs) > 1:
+        best, best_gap = -1, math.inf
+        for j in range(len(runs) - 1):
+            gap = runs[j + 1][0] - runs[j][1]
+            shorter = min(runs[j][1] - runs[j][0], runs[j + 1][1] - runs[j + 1][0])
+            if gap <= max_gap and gap <= gap_rel * shorter and gap < best_gap:
+                best, best_gap = j, gap
+        if best < 0:
+            break
+        runs[best][1] = runs.pop(best + 1)[1]
+    arr = np.array(runs, dtype=np.int64)
+    return arr[:, 0], arr[:, 1]
