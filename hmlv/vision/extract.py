@@ -122,7 +122,7 @@ STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
 #: besides ``line_merge.gap_px`` (hand-drawn strokes break)
 MERGE_GAP_REL = 0.25
 #: straight_segments: a stroke may bow by this share of its length and still be a line
-MAX_SAGITTA_REL = 0.02
+MAX_SAGITTA_REL = 0.035
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -405,6 +405,7 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         band = erase_sectors(band, sectors, thickness=erase)
         closed = erase_sectors(closed, sectors, thickness=erase)
     hl, lm = p.hough_lines, p.line_merge
+    gap = GAP_STROKES * estimate.stroke_px * zoom  # a gap in a broken stroke
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
@@ -420,7 +421,7 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         r = max(0, round(BAND_GROW_PX * s))
         near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
         segs, share = longest_on_band(segs, near, gap_rel=GAP_REL,
-                                      max_gap_px=GAP_STROKES * estimate.stroke_px * zoom)
+                                      max_gap_px=gap)
         segs = segs[share >= MIN_BAND_SHARE]
     segs, found, curves = _curves_joined_to_lines(maps, closed, ridge, segs, p, zoom, erase,
                                                   fit)

@@ -379,7 +379,10 @@ def fit_sectors(
         raw = pts
         if support is not None:
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
-            pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
+            extra = supported_points(support, center, (a, b), ang)
+            if not split:
+                extra = _inside_arc(extra, pts, center, (a, b), ang, bin_deg)
+            pts = np.vstack([pts, extra])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
         if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
             continue
@@ -390,6 +393,23 @@ def fit_sectors(
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
+
+
+def _inside_arc(extra: np.ndarray, pts: np.ndarray, center, axes, angle: float,
+                bin_deg: float) -> np.ndarray:
+    """The points of ``extra`` within the arc that ``pts`` cover (see :func:`arc_extent`).
+
+    A curve fitted whole (nothing erased) needs its drawing's support only across its
+    own gaps: past its ends the ellipse runs along the lines that leave it there (the
+    sides of a cylinder or a cone), and the arc would grow onto them and be erased with
+    them.
+    """
+    if len(extra) == 0:
+        return extra
+    start, end = arc_extent(pts, center, axes, angle, bin_deg=bin_deg)
+    f = _to_frame(extra, center, angle)
+    t = np.degrees(np.arctan2(f[:, 1] / axes[1], f[:, 0] / axes[0])) % 360.0
+    return extra[(t - start) % 360.0 <= end - start]
 
 
 #: an arc bowing out of its chord by less than this share of the chord is a line
