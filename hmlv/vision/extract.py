@@ -57,6 +57,7 @@ from hmlv.vision.operators.ellipses import (
     erase_sectors,
     erase_segments,
     fit_sectors,
+    halves_on_line_ends,
     lines_on_sectors,
     merge_sectors,
     ridge_map,
@@ -435,6 +436,11 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     min_angle = 90.0 - tol.perpendicular_deg
     segs = close_corners(segs, maps.closed, reach_px=CORNER_REACH_PX * s,
                          tol_px=tol.meet_px * zoom, min_angle_deg=min_angle)
+    if sectors:
+        ep = p.ellipses
+        sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
+                                      max_residual_px=ep.max_residual_px * zoom,
+                                      max_residual_rel=ep.max_residual_rel)
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import pytest
 
 from hmlv.vision.datasets.shapes import (
     arc_points,
@@ -14,7 +15,13 @@ from hmlv.vision.datasets.shapes import (
     translate_shape,
 )
 from hmlv.vision.extract import extract_layer0
-from hmlv.vision.operators.ellipses import chord_segments
+from hmlv.vision.geometry import Sector
+from hmlv.vision.operators.ellipses import (
+    chord_segments,
+    fit_sectors,
+    halves_on_line_ends,
+    ridge_map,
+)
 from hmlv.vision.operators.lines import close_corners, longest_on_band
 from hmlv.vision.presets import load_preset
 
@@ -76,6 +83,71 @@ def test_longest_on_band_keeps_the_run_along_the_stroke_and_its_share():
     np.testing.assert_allclose(share[2], 41 / 121)
     np.testing.assert_allclose(runs[3], segs[3])
     assert share[3] == 0.0
+
+
+def test_longest_on_band_bridges_short_gaps_of_a_broken_stroke_but_not_paper():
+    band = np.zeros((100, 200), np.uint8)
+    band[50, 20:61] = 255      # 41 px, a 10 px gap, 80 px: one broken stroke
+    band[50, 71:151] = 255
+    band[70, 20:61] = 255      # 40 px of paper between two strokes
+    band[70, 101:141] = 255
+    segs = np.array([[20.0, 50.0, 150.0, 50.0], [20.0, 70.0, 140.0, 70.0]])
+    runs, share = longest_on_band(segs, band, max_gap_px=12.0, gap_rel=0.5)
+    np.testing.assert_allclose(runs[0], segs[0])
+    np.testing.assert_allclose(share[0], 1.0)
+    np.testing.assert_allclose(runs[1], [20, 70, 60, 70])
+    assert share[1] < 0.5
+    # without bridging (the default) the broken stroke keeps its longest run only
+    runs, share = longest_on_band(segs, band)
+    np.testing.assert_allclose(runs[0], [71, 50, 150, 50])
+    # a gap longer than half the shorter run beside it is not bridged
+    runs, _ = longest_on_band(segs, band, max_gap_px=12.0, gap_rel=0.2)
+    np.testing.assert_allclose(runs[0], [71, 50, 150, 50])
+
+
+def _closed(draw, shape=(300, 400)):
+    mask = np.zeros(shape, np.uint8)
+    draw(mask)
+    return mask
+
+
+def _fit(mask):
+    return fit_sectors(mask, ridge=ridge_map(mask), support_px=2.0, support_mask=mask,
+                       min_points=20, max_residual_px=1.5, max_residual_rel=0.05,
+                       min_axis_px=6.0, min_extent_deg=60.0)
+
+
+def test_a_corner_of_two_strokes_is_no_sector_but_a_half_ellipse_is():
+    corner = _closed(lambda m: cv2.polylines(
+        m, [np.array([[150, 60], [100, 90], [130, 140]], np.int32)], False, 255, 5))
+    assert _fit(corner) == []
+    half = _closed(lambda m: cv2.ellipse(m, (200, 150), (70, 30), 20, 0, 180, 255, 5))
+    found = _fit(half)
+    assert len(found) == 1
+    assert found[0].end - found[0].start == pytest.approx(180.0, abs=25.0)
+    np.testing.assert_allclose(found[0].center, (200, 150), atol=4.0)
+
+
+def test_a_half_sector_is_refitted_through_the_line_ends_at_its_vertices():
+    # a cylinder's bottom half (centre 200, 150; a = 60, b = 25, axis vertical) fitted a
+    # little too long and off centre, its arc short of the vertices (gaps at its ends);
+    # its side lines end at the true vertices (200, 90), (200, 210)
+    bad = Sector((201.0, 152.0), (63.0, 25.0), 90.0, 200.0, 340.0, False)
+    lines = np.array([[80.0, 90.0, 200.0, 90.0], [80.0, 210.0, 200.0, 210.0]])
+    out = halves_on_line_ends([bad], lines, reach_px=24.0, max_residual_px=1.5,
+                              max_residual_rel=0.05)
+    assert len(out) == 1 and not out[0].full
+    np.testing.assert_allclose(out[0].center, (200, 150), atol=1e-6)
+    np.testing.assert_allclose(sorted(map(tuple, out[0].vertices())), [(200, 90), (200, 210)],
+                               atol=1e-6)
+    assert out[0].end - out[0].start == pytest.approx(180.0, abs=2.0)
+    # full sectors, and ends no line reaches, are left as they are
+    full = Sector((194.0, 156.0), (70.0, 27.0), 90.0, 0.0, 360.0, True)
+    far = lines + np.array([-60.0, 0.0, -60.0, 0.0])
+    assert halves_on_line_ends([full], lines, reach_px=24.0, max_residual_px=1.5,
+                               max_residual_rel=0.05) == [full]
+    assert halves_on_line_ends([bad], far, reach_px=24.0, max_residual_px=1.5,
+                               max_residual_rel=0.05) == [bad]
 
 
 def test_a_line_beside_a_short_parallel_stroke_is_no_chord():

@@ -30,6 +30,7 @@ __all__ = [
     "supported_points",
     "arc_coverage",
     "snap_to_sectors",
+    "halves_on_line_ends",
     "split_at_diameters",
 ]
 
@@ -758,6 +759,110 @@ def snap_to_sectors(
             segs[i, :2] = p1 + ends[0] * u
             segs[i, 2:] = p1 + ends[1] * u
     return segs
+
+
+def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px: float,
+                        max_residual_px: float, max_residual_rel: float) -> list[Sector]:
+    """Partial sectors refitted as half ellipses ending where two lines end.
+
+    A half ellipse drawn without its back (a cylinder's bottom, a cone's front base)
+    ends at its major-axis vertices, where the side lines end; a free fit of half an
+    ellipse is poorly held along its chord (and a broken one fits only a piece), so its
+    vertices miss the lines.  Each pair of ends of two different segments inside the
+    sector's ellipse grown by ``reach_px`` (and its major axis doubled) is tried as the
+    major axis: the two segments must leave it on the side away from the arc, the arc must
+    lie on one side of it and within its span, the least-squares minor semi-axis ``b``
+    must be the shorter one, and the arc's RMS distance from that half ellipse at most
+    ``max_residual_px + max_residual_rel * b``.  The best fitting pair's half ellipse
+    replaces the sector.
+
+    Parameters
+    ----------
+    sectors : list of Sector
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    reach_px, max_residual_px, max_residual_rel : float
+        See above.
+
+    Returns
+    -------
+    list of Sector
+        The same sectors, in order, some refitted (half arcs from vertex to vertex).
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if not len(segs):
+        return list(sectors)
+    ends = np.vstack([segs[:, :2], segs[:, 2:]])
+    away = np.vstack([segs[:, 2:] - segs[:, :2], segs[:, :2] - segs[:, 2:]])
+    owner = np.concatenate([np.arange(len(segs)), np.arange(len(segs))])
+    out = []
+    for sec in sectors:
+        if not sec.full:
+            half = _half_on_ends(sec, ends, away, owner, reach_px, max_residual_px,
+                                 max_residual_rel)
+            if half is not None:
+                center, axes, angle, arc = half
+                start, end = arc_extent(arc, center, axes, angle, bin_deg=1.0)
+                sec = Sector(center, axes, angle, start, end, False)
+        out.append(sec)
+    return out
+
+
+def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.ndarray,
+                  reach_px: float, max_residual_px: float, max_residual_rel: float):
+    """``(center, axes, angle, arc points)`` of the best half ellipse of
+    :func:`halves_on_line_ends` for one sector, or ``None``."""
+    arc = sec.arc_points(64)
+    f = _to_frame(ends, sec.center, sec.angle)
+    # a broken arc may be fitted on a piece only: its ellipse can be half as long
+    near = np.hypot(f[:, 0] / (2.0 * sec.axes[0] + reach_px),
+                    f[:, 1] / (sec.axes[1] + reach_px))
+    idx = np.flatnonzero(near <= 1.0)
+    best, best_res = None, np.inf
+    for m, i in enumerate(idx):
+        for j in idx[m + 1:]:
+            if owner[i] == owner[j]:
+                continue
+            half = _half_through(arc, ends[i], ends[j], away[[i, j]])
+            if half is None:
+                continue
+            res = float(np.sqrt(np.mean(_point_distance(arc, *half) ** 2)))
+            if res <= max_residual_px + max_residual_rel * half[1][1] and res < best_res:
+                best, best_res = half, res
+    if best is None:
+        return None
+    p_arc = np.vstack([arc, *_vertices_of(best)])
+    return (*best, p_arc)
+
+
+def _vertices_of(fit) -> np.ndarray:
+    (cx, cy), (a, _), angle = fit
+    u = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle))])
+    return np.array([[cx, cy] - a * u, [cx, cy] + a * u])
+
+
+def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
+    """The half ellipse with major axis ``p1 p2`` fitting ``arc`` (see
+    :func:`halves_on_line_ends`), or ``None``."""
+    chord = p2 - p1
+    a = float(np.hypot(*chord)) / 2.0
+    if a < 1.0:
+        return None
+    mid = (p1 + p2) / 2.0
+    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    g = _to_frame(arc, mid, angle)
+    side = np.sign(np.median(g[:, 1]))
+    if (np.abs(g[:, 0]) <= a + 2.0).mean() < 0.9 or (np.sign(g[:, 1]) == side).mean() < 0.8:
+        return None
+    r = math.radians(angle)
+    normal = np.array([-math.sin(r), math.cos(r)])
+    if (away @ normal * side > 0).any():  # a line runs on into the arc's side
+        return None
+    w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
+    b = math.sqrt(float((g[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
+    if not 1.0 <= b <= a:
+        return None
+    return (float(mid[0]), float(mid[1])), (a, b), angle
 
 
 def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
