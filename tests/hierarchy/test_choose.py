@@ -176,12 +176,7 @@ def _cases():
         if not path.is_file():
             continue
         for entry in json.loads(path.read_text())["images"]:
-            marks = []
-            if entry["image"] == "synth_0007.png":
-                marks = [pytest.mark.xfail(reason="hand-drawn with RGB noise: layer 0 finds too "
-                                                  "few of its broken strokes (the front end's "
-                                                  "job, #12)", strict=False)]
-            cases.append(pytest.param(entry["image"], id=entry["image"], marks=marks))
+            cases.append(pytest.param(entry["image"], id=entry["image"]))
     return cases
 
 

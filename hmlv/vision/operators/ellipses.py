@@ -309,10 +309,11 @@ def fit_sectors(
         With ``ridge`` given and ``support_px > 0``, the arc's extent also counts the
         points of the fitted ellipse within ``support_px`` of the drawing (see
         :func:`supported_points`): where a line touching the curve was erased, the
-        curve is still drawn.  Each accepted fit is refined (twice at most) on all
-        ``ridge`` points of ``mask`` within ``support_px`` of it, while the refit is
-        accepted.  A
-        fit is then also rejected when less than
+        curve is still drawn (without ``split``, only inside the arc the curve's own
+        points cover).  An open curve that a path of at most three straight pieces
+        fits about as well is a corner, not a sector.  Each accepted fit is refined
+        (twice at most) on all ``ridge`` points of ``mask`` within ``support_px`` of it,
+        while the refit is accepted.  A fit is then also rejected when less than
         ``min_cover`` of the arc its points span lies on the support (so pieces of two
         different curves are not joined into one ellipse through empty space).
     min_cover : float
@@ -389,7 +390,8 @@ def fit_sectors(
             continue
         if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
             continue
-        if end - start < _CLOSED_DEG and _polyline(raw, center, (a, b), ang):
+        if (support is not None and end - start < _CLOSED_DEG
+                and _polyline(raw, center, (a, b), ang)):
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
