@@ -122,8 +122,10 @@ STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
 #: drawings: collinear pieces merge across a gap up to this share of the shorter piece
 #: besides ``line_merge.gap_px`` (hand-drawn strokes break)
 MERGE_GAP_REL = 0.25
-#: straight_segments: a stroke may bow by this share of its length and still be a line
-MAX_SAGITTA_REL = 0.035
+#: straight_segments: a stroke may bow by this share of its length and still be a line;
+#: on clean paper (see :data:`CLEAN_MAX_SIGMA`) by the second (a hand-drawn side's
+#: wobble); under Gaussian noise a curve's chord would pass as well
+MAX_SAGITTA_REL, CLEAN_SAGITTA_REL = 0.02, 0.03
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -135,7 +137,10 @@ CORNER_REACH_PX = 24.0
 BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
 #: drawings: gaps in a broken stroke up to this many stroke widths (and at most
 #: :data:`GAP_REL` of the shorter run beside them) count as drawn in that run
-GAP_STROKES, GAP_REL = 6.0, 0.5
+GAP_STROKES, GAP_REL = 4.0, 0.5
+#: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
+#: levels)
+CLEAN_MAX_SIGMA = 1.0
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
 #: scenes: joined sides: largest end gap and distance from the other's line (pixels)
@@ -406,11 +411,15 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         band = erase_sectors(band, sectors, thickness=erase)
         closed = erase_sectors(closed, sectors, thickness=erase)
     hl, lm = p.hough_lines, p.line_merge
-    gap = GAP_STROKES * estimate.stroke_px * zoom  # a gap in a broken stroke
+    # a gap in a broken stroke (the stroke width is measured on the zoomed view); none
+    # in a filled shape's outline (a region's edge) nor where Gaussian noise can break
+    # the band as well as the pen
+    clean = estimate.sigma < CLEAN_MAX_SIGMA
+    gap = GAP_STROKES * estimate.stroke_px if clean and not estimate.filled else 0.0
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
-                "max_sagitta_rel": MAX_SAGITTA_REL,
+                "max_sagitta_rel": CLEAN_SAGITTA_REL if clean else MAX_SAGITTA_REL,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)
