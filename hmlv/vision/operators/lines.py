@@ -475,6 +475,10 @@ def longest_on_band(segments: np.ndarray, band: np.ndarray, *, max_gap_px: float
     band : ndarray
         ``uint8[h, w]`` map of the drawn strokes (non-zero = drawn), typically grown by
         a pixel or two so that a slightly tilted fit of a long stroke stays on it.
+    max_gap_px, gap_rel : float
+        A gap in a broken stroke: two runs separated by at most ``max_gap_px`` samples
+        off the band, and by at most ``gap_rel`` times the shorter of the two, count as
+        one run (the gap's samples count as on the band).  0: no gap is bridged.
 
     Returns
     -------
