@@ -450,13 +450,20 @@ def _polygon(pts: np.ndarray, center, axes, angle: float) -> bool:
     if not 3 <= len(poly) <= 5:
         return False
     p0 = poly.astype(np.float64)
-    d = np.roll(p0, -1, axis=0) - p0
+    return _nearer_to_pieces(pts, p0, np.roll(p0, -1, axis=0) - p0, center, axes, angle)
+
+
+def _nearer_to_pieces(pts: np.ndarray, p0: np.ndarray, d: np.ndarray, center, axes,
+                      angle: float) -> bool:
+    """Whether the RMS distance of ``pts`` from the straight pieces ``p0 + s d`` (``s``
+    in ``[0, 1]``) is under :data:`POLYGON_RATIO` times their RMS distance from the
+    ellipse."""
     rel = pts[:, None, :] - p0[None, :, :]
     s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
     gap = rel - s[..., None] * d[None, :, :]
-    to_poly = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
+    to_pieces = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
     to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
-    return bool(to_poly < POLYGON_RATIO * to_ellipse)
+    return bool(to_pieces < POLYGON_RATIO * to_ellipse)
 
 
 #: an open curve is a corner when its points, ordered along the fitted ellipse, lie at
@@ -479,13 +486,7 @@ def _polyline(pts: np.ndarray, center, axes, angle: float) -> bool:
     if not 2 <= len(poly) - 1 <= _OPEN_PIECES:
         return False
     p0 = poly[:-1].astype(np.float64)
-    d = poly[1:].astype(np.float64) - p0
-    rel = pts[:, None, :] - p0[None, :, :]
-    s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
-    off = rel - s[..., None] * d[None, :, :]
-    to_path = np.sqrt(np.mean(np.min((off ** 2).sum(axis=2), axis=1)))
-    to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
-    return bool(to_path < POLYGON_RATIO * to_ellipse)
+    return _nearer_to_pieces(pts, p0, poly[1:].astype(np.float64) - p0, center, axes, angle)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
