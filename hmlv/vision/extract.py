@@ -57,6 +57,7 @@ from hmlv.vision.operators.ellipses import (
     erase_sectors,
     erase_segments,
     fit_sectors,
+    halves_on_line_ends,
     lines_on_sectors,
     merge_sectors,
     ridge_map,
@@ -126,8 +127,10 @@ STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
 #: drawings: collinear pieces merge across a gap up to this share of the shorter piece
 #: besides ``line_merge.gap_px`` (hand-drawn strokes break)
 MERGE_GAP_REL = 0.25
-#: straight_segments: a stroke may bow by this share of its length and still be a line
-MAX_SAGITTA_REL = 0.02
+#: straight_segments: a stroke may bow by this share of its length and still be a line;
+#: on clean paper (see :data:`CLEAN_MAX_SIGMA`) by the second (a hand-drawn side's
+#: wobble); under Gaussian noise a curve's chord would pass as well
+MAX_SAGITTA_REL, CLEAN_SAGITTA_REL = 0.02, 0.03
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -137,6 +140,12 @@ CORNER_REACH_PX = 24.0
 #: drawings: a line is cut to its longest run on the drawing (grown by this many
 #: pixels) and dropped when that run is less than this share of its span on it
 BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
+#: drawings: gaps in a broken stroke up to this many stroke widths (and at most
+#: :data:`GAP_REL` of the shorter run beside them) count as drawn in that run
+GAP_STROKES, GAP_REL = 4.0, 0.5
+#: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
+#: levels)
+CLEAN_MAX_SIGMA = 1.0
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
 #: scenes: joined sides: largest end gap and distance from the other's line (pixels)
@@ -426,10 +435,15 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         band = erase_sectors(band, sectors, thickness=erase)
         closed = erase_sectors(closed, sectors, thickness=erase)
     hl, lm = p.hough_lines, p.line_merge
+    # a gap in a broken stroke (the stroke width is measured on the zoomed view); none
+    # in a filled shape's outline (a region's edge) nor where Gaussian noise can break
+    # the band as well as the pen
+    clean = estimate.sigma < CLEAN_MAX_SIGMA
+    gap = GAP_STROKES * estimate.stroke_px if clean and not estimate.filled else 0.0
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
-                "max_sagitta_rel": MAX_SAGITTA_REL,
+                "max_sagitta_rel": CLEAN_SAGITTA_REL if clean else MAX_SAGITTA_REL,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)
@@ -440,7 +454,8 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     if len(segs):
         r = max(0, round(BAND_GROW_PX * s))
         near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
-        segs, share = longest_on_band(segs, near)
+        segs, share = longest_on_band(segs, near, gap_rel=GAP_REL,
+                                      max_gap_px=gap)
         segs = segs[share >= MIN_BAND_SHARE]
     segs, found, curves = _curves_joined_to_lines(maps, closed, ridge, segs, p, zoom, erase,
                                                   fit)
@@ -454,6 +469,11 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     min_angle = 90.0 - tol.perpendicular_deg
     segs = close_corners(segs, maps.closed, reach_px=CORNER_REACH_PX * s,
                          tol_px=tol.meet_px * zoom, min_angle_deg=min_angle)
+    if sectors:
+        ep = p.ellipses
+        sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
+                                      max_residual_px=ep.max_residual_px * zoom,
+                                      max_residual_rel=ep.max_residual_rel)
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)

@@ -30,6 +30,7 @@ __all__ = [
     "supported_points",
     "arc_coverage",
     "snap_to_sectors",
+    "halves_on_line_ends",
     "split_at_diameters",
 ]
 
@@ -308,10 +309,11 @@ def fit_sectors(
         With ``ridge`` given and ``support_px > 0``, the arc's extent also counts the
         points of the fitted ellipse within ``support_px`` of the drawing (see
         :func:`supported_points`): where a line touching the curve was erased, the
-        curve is still drawn.  Each accepted fit is refined (twice at most) on all
-        ``ridge`` points of ``mask`` within ``support_px`` of it, while the refit is
-        accepted.  A
-        fit is then also rejected when less than
+        curve is still drawn (without ``split``, only inside the arc the curve's own
+        points cover).  An open curve that a path of at most three straight pieces
+        fits about as well is a corner, not a sector.  Each accepted fit is refined
+        (twice at most) on all ``ridge`` points of ``mask`` within ``support_px`` of it,
+        while the refit is accepted.  A fit is then also rejected when less than
         ``min_cover`` of the arc its points span lies on the support (so pieces of two
         different curves are not joined into one ellipse through empty space).
     min_cover : float
@@ -379,15 +381,38 @@ def fit_sectors(
         raw = pts
         if support is not None:
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
-            pts = np.vstack([pts, supported_points(support, center, (a, b), ang)])
+            extra = supported_points(support, center, (a, b), ang)
+            if not split:
+                extra = _inside_arc(extra, pts, center, (a, b), ang, bin_deg)
+            pts = np.vstack([pts, extra])
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
         if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
             continue
         if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
             continue
+        if (support is not None and end - start < _CLOSED_DEG
+                and _polyline(raw, center, (a, b), ang)):
+            continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
     return out
+
+
+def _inside_arc(extra: np.ndarray, pts: np.ndarray, center, axes, angle: float,
+                bin_deg: float) -> np.ndarray:
+    """The points of ``extra`` within the arc that ``pts`` cover (see :func:`arc_extent`).
+
+    A curve fitted whole (nothing erased) needs its drawing's support only across its
+    own gaps: past its ends the ellipse runs along the lines that leave it there (the
+    sides of a cylinder or a cone), and the arc would grow onto them and be erased with
+    them.
+    """
+    if len(extra) == 0:
+        return extra
+    start, end = arc_extent(pts, center, axes, angle, bin_deg=bin_deg)
+    f = _to_frame(extra, center, angle)
+    t = np.degrees(np.arctan2(f[:, 1] / axes[1], f[:, 0] / axes[0])) % 360.0
+    return extra[(t - start) % 360.0 <= end - start]
 
 
 #: an arc bowing out of its chord by less than this share of the chord is a line
@@ -425,13 +450,43 @@ def _polygon(pts: np.ndarray, center, axes, angle: float) -> bool:
     if not 3 <= len(poly) <= 5:
         return False
     p0 = poly.astype(np.float64)
-    d = np.roll(p0, -1, axis=0) - p0
+    return _nearer_to_pieces(pts, p0, np.roll(p0, -1, axis=0) - p0, center, axes, angle)
+
+
+def _nearer_to_pieces(pts: np.ndarray, p0: np.ndarray, d: np.ndarray, center, axes,
+                      angle: float) -> bool:
+    """Whether the RMS distance of ``pts`` from the straight pieces ``p0 + s d`` (``s``
+    in ``[0, 1]``) is under :data:`POLYGON_RATIO` times their RMS distance from the
+    ellipse."""
     rel = pts[:, None, :] - p0[None, :, :]
     s = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
     gap = rel - s[..., None] * d[None, :, :]
-    to_poly = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
+    to_pieces = np.sqrt(np.mean(np.min((gap ** 2).sum(axis=2), axis=1)))
     to_ellipse = np.sqrt(np.mean(_point_distance(pts, center, axes, angle) ** 2))
-    return bool(to_poly < POLYGON_RATIO * to_ellipse)
+    return bool(to_pieces < POLYGON_RATIO * to_ellipse)
+
+
+#: an open curve is a corner when its points, ordered along the fitted ellipse, lie at
+#: most :data:`POLYGON_RATIO` times as far from a path of at most this many straight
+#: pieces (Douglas-Peucker, tolerance 5 % of the path's length) as from the ellipse
+_OPEN_PIECES = 3
+
+
+def _polyline(pts: np.ndarray, center, axes, angle: float) -> bool:
+    """Whether an open curve's points are a corner of straight strokes rather than an arc
+    (an L or a hooked stroke end that an ellipse fits within its residual bound)."""
+    f = _to_frame(pts, center, angle)
+    t = np.arctan2(f[:, 1] / axes[1], f[:, 0] / axes[0])
+    gap = np.diff(np.sort(t), append=np.sort(t)[0] + 2 * np.pi)
+    # start the ordering after the largest angular gap (the arc's missing part)
+    t0 = np.sort(t)[int(np.argmax(gap))]
+    order = np.argsort(np.mod(t - t0 - 1e-9, 2 * np.pi))
+    path = pts[order].astype(np.float32).reshape(-1, 1, 2)
+    poly = cv2.approxPolyDP(path, 0.05 * cv2.arcLength(path, False), False).reshape(-1, 2)
+    if not 2 <= len(poly) - 1 <= _OPEN_PIECES:
+        return False
+    p0 = poly[:-1].astype(np.float64)
+    return _nearer_to_pieces(pts, p0, poly[1:].astype(np.float64) - p0, center, axes, angle)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
@@ -707,6 +762,110 @@ def snap_to_sectors(
             segs[i, :2] = p1 + ends[0] * u
             segs[i, 2:] = p1 + ends[1] * u
     return segs
+
+
+def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px: float,
+                        max_residual_px: float, max_residual_rel: float) -> list[Sector]:
+    """Partial sectors refitted as half ellipses ending where two lines end.
+
+    A half ellipse drawn without its back (a cylinder's bottom, a cone's front base)
+    ends at its major-axis vertices, where the side lines end; a free fit of half an
+    ellipse is poorly held along its chord (and a broken one fits only a piece), so its
+    vertices miss the lines.  Each pair of ends of two different segments inside the
+    sector's ellipse grown by ``reach_px`` (and its major axis doubled) is tried as the
+    major axis: the two segments must leave it on the side away from the arc, the arc must
+    lie on one side of it and within its span, the least-squares minor semi-axis ``b``
+    must be the shorter one, and the arc's RMS distance from that half ellipse at most
+    ``max_residual_px + max_residual_rel * b``.  The best fitting pair's half ellipse
+    replaces the sector.
+
+    Parameters
+    ----------
+    sectors : list of Sector
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    reach_px, max_residual_px, max_residual_rel : float
+        See above.
+
+    Returns
+    -------
+    list of Sector
+        The same sectors, in order, some refitted (half arcs from vertex to vertex).
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if not len(segs):
+        return list(sectors)
+    ends = np.vstack([segs[:, :2], segs[:, 2:]])
+    away = np.vstack([segs[:, 2:] - segs[:, :2], segs[:, :2] - segs[:, 2:]])
+    owner = np.concatenate([np.arange(len(segs)), np.arange(len(segs))])
+    out = []
+    for sec in sectors:
+        if not sec.full:
+            half = _half_on_ends(sec, ends, away, owner, reach_px, max_residual_px,
+                                 max_residual_rel)
+            if half is not None:
+                center, axes, angle, arc = half
+                start, end = arc_extent(arc, center, axes, angle, bin_deg=1.0)
+                sec = Sector(center, axes, angle, start, end, False)
+        out.append(sec)
+    return out
+
+
+def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.ndarray,
+                  reach_px: float, max_residual_px: float, max_residual_rel: float):
+    """``(center, axes, angle, arc points)`` of the best half ellipse of
+    :func:`halves_on_line_ends` for one sector, or ``None``."""
+    arc = sec.arc_points(64)
+    f = _to_frame(ends, sec.center, sec.angle)
+    # a broken arc may be fitted on a piece only: its ellipse can be half as long
+    near = np.hypot(f[:, 0] / (2.0 * sec.axes[0] + reach_px),
+                    f[:, 1] / (sec.axes[1] + reach_px))
+    idx = np.flatnonzero(near <= 1.0)
+    best, best_res = None, np.inf
+    for m, i in enumerate(idx):
+        for j in idx[m + 1:]:
+            if owner[i] == owner[j]:
+                continue
+            half = _half_through(arc, ends[i], ends[j], away[[i, j]])
+            if half is None:
+                continue
+            res = float(np.sqrt(np.mean(_point_distance(arc, *half) ** 2)))
+            if res <= max_residual_px + max_residual_rel * half[1][1] and res < best_res:
+                best, best_res = half, res
+    if best is None:
+        return None
+    p_arc = np.vstack([arc, *_vertices_of(best)])
+    return (*best, p_arc)
+
+
+def _vertices_of(fit) -> np.ndarray:
+    (cx, cy), (a, _), angle = fit
+    u = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle))])
+    return np.array([[cx, cy] - a * u, [cx, cy] + a * u])
+
+
+def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
+    """The half ellipse with major axis ``p1 p2`` fitting ``arc`` (see
+    :func:`halves_on_line_ends`), or ``None``."""
+    chord = p2 - p1
+    a = float(np.hypot(*chord)) / 2.0
+    if a < 1.0:
+        return None
+    mid = (p1 + p2) / 2.0
+    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    g = _to_frame(arc, mid, angle)
+    side = np.sign(np.median(g[:, 1]))
+    if (np.abs(g[:, 0]) <= a + 2.0).mean() < 0.9 or (np.sign(g[:, 1]) == side).mean() < 0.8:
+        return None
+    r = math.radians(angle)
+    normal = np.array([-math.sin(r), math.cos(r)])
+    if (away @ normal * side > 0).any():  # a line runs on into the arc's side
+        return None
+    w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
+    b = math.sqrt(float((g[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
+    if not 1.0 <= b <= a:
+        return None
+    return (float(mid[0]), float(mid[1])), (a, b), angle
 
 
 def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
