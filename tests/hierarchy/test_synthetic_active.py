@@ -4,7 +4,6 @@ final decision lets a train explain its re-extracted body square."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from hmlv.hierarchy.active import extend_lines
 from hmlv.hierarchy.decision import Detection, final_map
