@@ -37,4 +37,4 @@ from hmlv.vision.datasets.styles import DRAWING  # noqa: E402
 LABELS = ("square", "triangle", "cone", "cylinder", "train")
 
 if __name__ == "__main__":
-    sys.exit(main(DRAWING, LABELS, 20, "synthetic", __doc__))
+    sys.exit(main(DRAWING, LABELS, 20, "auto", __doc__))

@@ -113,7 +113,7 @@ def main() -> int:
 
         from hmlv.vision.datasets.styles import RENDER
 
-        return protocol(RENDER, ("cube", "sphere"), 7, "icub", __doc__)
+        return protocol(RENDER, ("cube", "sphere"), 7, "auto", __doc__)
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=108,
                         help="iCub scenes (3 views each; 108 ~ the thesis's 108 objects per class)")

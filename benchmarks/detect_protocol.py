@@ -48,7 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser, per_family: int, model: str) 
                         help=f"generator seed [dev: {DEV_SEED}; report: required, pick a fresh "
                              "one after the last tuning decision]")
     parser.add_argument("--model", default=model,
-                        help=f"bundled model or model directory [{model}]; 'cli' runs "
+                        help=f"auto (a model chosen per image), a bundled model or a model folder "
+                             f"[{model}]; 'cli' runs "
                              "'hmlv detect DIR --json' with its own default model")
     parser.add_argument("--no-active-vision", action="store_true", help="detect without AV")
     parser.add_argument("--keep", help="generate into (or reuse) this folder and keep it")
@@ -126,16 +127,19 @@ def run_family(name: str, folder: Path, model: str, active_vision: bool) -> Fami
 
 
 def _detect_inprocess(folder, truth, model_name, active_vision):
-    from hmlv.hierarchy.api import DetectOptions, detect
-    from hmlv.hierarchy.layermodel import load_model
+    """Detect with one detector made once (``auto`` picks the model per image, as
+    ``hmlv detect`` does by default); the time per image includes that choice."""
+    from hmlv.hierarchy.choose import make_detector
+    from hmlv.hierarchy.options import DetectOptions
 
-    model = load_model(model_name)
-    options = DetectOptions(active_vision=active_vision)
-    detect(str(folder / truth.images[0].image), model, options)   # warm caches, compile once
+    detector = make_detector(model_name, DetectOptions(active_vision=active_vision))
+    if hasattr(detector, "prepare"):
+        detector.prepare()
+    detector(str(folder / truth.images[0].image))   # warm caches, compile once
     found, wall, cpu, models = [], [], [], {}
     for entry in truth.images:
         t0, c0 = time.perf_counter(), time.process_time()
-        result = detect(str(folder / entry.image), model, options)
+        result = detector(str(folder / entry.image))
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         found.append({"image": entry.image, "detections": result.to_json()["detections"]})
