@@ -209,7 +209,7 @@ class Detector:
         return ImageResult(name, size, detections, passes, rounds, layer0, timings, model_name)
 
 
-def detect(image, model: str | os.PathLike | LoadedModel | Detector = DEFAULT_MODEL,
+def detect(image, model: str | os.PathLike | LoadedModel | Detector = "auto",
            options: DetectOptions | None = None, layer0=None, **kwargs) -> ImageResult:
     """Detect the objects of one image with a hierarchical MLN model.
 
@@ -218,10 +218,10 @@ def detect(image, model: str | os.PathLike | LoadedModel | Detector = DEFAULT_MO
     image : str, path-like or ndarray
         An image file, or a ``uint8`` array.
     model : str, path-like, LoadedModel or Detector
-        A model directory (``mln_files/synthetic``), a bundled model's name, or
-        ``"auto"`` (the bundled model that fits the picture,
-        :mod:`hmlv.hierarchy.choose`); or a :class:`Detector` made once for many
-        images (its options are used).
+        ``"auto"`` (the default, as for ``hmlv detect``: the bundled model that
+        fits the picture, :mod:`hmlv.hierarchy.choose`), a bundled model's name, a
+        model directory (``mln_files/synthetic``), or a :class:`Detector` made once
+        for many images (its options are used).
     options : DetectOptions, optional
         Settings; or give its fields as keywords (``active_vision=False``).
     layer0 : Layer0, optional

@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from hmlv.errors import ConfigError
 from hmlv.hierarchy.batch import ImageRecord, detect_record, finished_records
 
-__all__ = ["dask_records", "DetectorPlugin"]
+__all__ = ["dask_records", "DetectorPlugin", "keep_freed_memory"]
 
 try:
     from distributed import WorkerPlugin
@@ -38,8 +38,45 @@ class DetectorPlugin(WorkerPlugin):
         self.detector = detector
 
     def setup(self, worker) -> None:
-        """Nothing to build: the detector came with the plugin."""
+        """Nothing to build (the detector came with the plugin); let the worker's
+        allocator keep the memory detection frees (:func:`keep_freed_memory`)."""
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        keep_freed_memory()
+
+
+#: glibc ``mallopt`` parameters (``malloc.h``)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+#: allocations below this come from the heap and are reused once freed
+_MMAP_THRESHOLD_BYTES = 32 << 20
+#: freed heap memory kept for reuse before it is returned to the system
+_TRIM_THRESHOLD_BYTES = 256 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Make glibc's allocator reuse freed image-sized buffers in this process.
+
+    Dask's nanny starts each worker with ``MALLOC_TRIM_THRESHOLD_=65536``, which also
+    fixes glibc's mmap threshold at 128 KiB: every image-sized temporary (a
+    640x480 plane is 300 KiB) is then mapped fresh and returned at once, and the
+    page faults make detection about 1.5-2 times slower per image than in a plain
+    process.  Heap allocations up to 32 MiB, and up to 256 MiB of freed memory kept
+    for reuse, restore the speed of a plain process at a bounded memory cost.
+
+    Returns
+    -------
+    bool
+        Whether the allocator could be tuned (glibc only; elsewhere nothing changes).
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        mallopt = ctypes.CDLL(name).mallopt
+    except (OSError, AttributeError, TypeError):
+        return False
+    return bool(mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES)
+                and mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD_BYTES))
 
 
 def _task(plugin_name: str, index: int, image: str, annotate_dir) -> ImageRecord:
