@@ -7,6 +7,19 @@
   most Gaussian noise) nearly every pixel is either close to the background colour
   or far from it.  Rendered or photographed scenes have shading, soft shadows and
   surface texture: a sizeable share of pixels lies in between.
+* **thick in-between share** -- the in-between pixels of a drawing are the thin
+  blended rims of its strokes and fills (a pixel or two wide); those of a scene
+  form solid regions (a shadow, a shaded side, a dimly lit face).  The in-between
+  pixels whose whole 5x5 neighbourhood lies in between tell a scene with a small
+  object or two on a large plain table (too few in-between pixels in all) from a
+  drawing.
+* **dominant colours** -- a drawing is paper, ink and perhaps a flat fill or two:
+  a light fill lies in between by its colour, but it is flat (one colour) and at
+  most :data:`DRAWING_MAX_COLOURS` colours cover the picture; a scene's lighting
+  spreads its shadows, its table and every object over more.
+* **shades** -- a lit solid shows one surface colour at several brightnesses (the
+  faces of a cube, the shading of a sphere), where a drawing's fill is flat; this
+  tells a single flat-faced cube on a plain table from a drawing.
 * **patchwork** -- a textured object such as a Rubik's-style cube is many small
   patches of strongly saturated, different hues packed together (stickers
   between dark grid lines); a plain object is one patch of one hue.  Saturated
@@ -21,6 +34,7 @@ depend on the image size, the ink or background colour, or the line width.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,6 +45,23 @@ STYLES = ("drawing", "render", "textured")
 
 #: largest share of pixels between background and ink in a drawing
 DRAWING_MAX_OFF_PALETTE = 0.02
+#: largest share of pixels inside solid in-between regions (5x5 neighbourhoods all
+#: in between) in a drawing: a 21x21 px patch in a 640x480 image
+DRAWING_MAX_THICK = 0.0015
+#: most dominant colours (each at least 1 % of the picture) of a drawing with
+#: in-between fills: paper, ink and one fill colour
+DRAWING_MAX_COLOURS = 3
+#: least share of a drawing's solid in-between regions in its dominant colours
+DRAWING_MIN_FLAT_FILL = 0.8
+#: fewest 16-level value bins between two shades of one hue that make a lit solid
+SCENE_MIN_SHADES = 2
+#: the least share of a hue's pixels that makes a shade, and the least object
+#: interior (share of the picture) looked at; saturation and value (of 255) of a
+#: coloured pixel
+_SHADE_SHARE = 0.15
+_SHADE_MIN_AREA = 0.001
+_SHADE_MIN_SATURATION = 60
+_SHADE_MIN_VALUE = 40
 #: a dominant colour covers at least this share of the (median-filtered) image
 _DOMINANT_SHARE = 0.01
 #: grey levels (largest channel difference) from the background: up to the first,
@@ -54,6 +85,14 @@ class StyleEstimate:
     style : {"drawing", "render", "textured"}
     off_palette : float
         Share of pixels neither near the background colour nor far from it (ink).
+    thick : float
+        Share of those in-between pixels whose 5x5 neighbourhood is all in between.
+    flat_fill : float
+        Share of the latter in one of the dominant colours (a flat fill; a shadow or
+        a shaded surface spreads over many colours).
+    shades : int
+        How many 16-level brightness bins apart the extreme common shades of the
+        objects' commonest hue lie (:func:`_shades`).
     n_colours : int
         Number of dominant colours (each at least 1 % of the image).
     saturation : float
@@ -66,6 +105,9 @@ class StyleEstimate:
 
     style: str
     off_palette: float
+    thick: float
+    flat_fill: float
+    shades: int
     n_colours: int
     saturation: float
     patches: int
@@ -91,9 +133,18 @@ def _as_rgb(pixels: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(img)
 
 
-def _palette(smooth: np.ndarray) -> tuple[float, int]:
-    """Share of pixels between the background and the ink, and the number of dominant
-    colours.
+class _Palette(NamedTuple):
+    between: float    # share of in-between pixels
+    solid: float      # share of in-between pixels inside solid in-between regions
+    n_colours: int    # dominant colours
+    flat_fill: float  # share of the solid in-between pixels in a dominant colour
+    shades: int       # 16-level value bins between the extreme shades of one hue
+
+
+def _palette(smooth: np.ndarray) -> _Palette:
+    """Share of pixels between the background and the ink, the share of those inside
+    solid in-between regions, the number of dominant colours, and how much of the
+    solid in-between regions is one of those colours (a flat fill).
 
     The background is the most common colour (16 levels per channel); a pixel that
     differs from it by a little (``_NEAR_LEVELS``) is background, by a lot
@@ -116,8 +167,39 @@ def _palette(smooth: np.ndarray) -> tuple[float, int]:
     for plane, level in zip(planes[1:], centre[1:], strict=True):
         diff = cv2.max(diff, cv2.absdiff(plane, float(level)))
     between = cv2.inRange(diff, _NEAR_LEVELS + 1, _INK_LEVELS)
-    return (cv2.countNonZero(between) / diff.size,
-            int((counts >= _DOMINANT_SHARE * diff.size).sum()))
+    solid = cv2.erode(between, np.ones((5, 5), np.uint8))
+    n_solid = cv2.countNonZero(solid)
+    dominant = counts >= _DOMINANT_SHARE * diff.size
+    flat = float(dominant[key[solid > 0]].mean()) if n_solid else 0.0
+    return _Palette(cv2.countNonZero(between) / diff.size, n_solid / diff.size,
+                    int(dominant.sum()), flat, _shades(smooth, diff))
+
+
+def _shades(smooth: np.ndarray, diff: np.ndarray) -> int:
+    """How far apart (in 16-level bins of HSV value) the two most distant common shades
+    of the commonest hue lie inside the solid objects.
+
+    Inside the objects (off the background, eroded by 7x7 so that strokes vanish),
+    the saturated pixels of the commonest hue are binned by brightness; the bins
+    holding at least :data:`_SHADE_SHARE` of them are that hue's shades.  A lit solid
+    shows one surface colour at several brightnesses (a cube's faces, a sphere's
+    shading); a drawing's fill is one flat colour.
+    """
+    import cv2
+
+    inside = cv2.erode((diff > _NEAR_LEVELS).astype(np.uint8), np.ones((7, 7), np.uint8))
+    least = _SHADE_MIN_AREA * diff.size
+    if cv2.countNonZero(inside) < least:
+        return 0
+    hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)[inside > 0]
+    coloured = hsv[(hsv[:, 1] >= _SHADE_MIN_SATURATION) & (hsv[:, 2] >= _SHADE_MIN_VALUE)]
+    if len(coloured) < least:
+        return 0
+    hue = (coloured[:, 0].astype(np.int64) * 12) // 180
+    value = coloured[hue == np.bincount(hue, minlength=12).argmax(), 2]
+    shares = np.bincount(value >> 4, minlength=16) / len(value)
+    common = np.flatnonzero(shares >= _SHADE_SHARE)
+    return int(common.max() - common.min()) if len(common) else 0
 
 
 def _patchwork(smooth: np.ndarray) -> tuple[float, int, int]:
@@ -165,7 +247,12 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
     -------
     StyleEstimate
         ``style`` is ``"drawing"`` when nearly every pixel is background or ink (at
-        most :data:`DRAWING_MAX_OFF_PALETTE` in between); otherwise ``"textured"``
+        most :data:`DRAWING_MAX_OFF_PALETTE` in between, and at most
+        :data:`DRAWING_MAX_THICK` inside solid in-between regions), or when at most
+        :data:`DRAWING_MAX_COLOURS` colours cover it and its solid in-between
+        regions are flat fills of them (at least :data:`DRAWING_MIN_FLAT_FILL`), and
+        no solid object shows one hue in shades :data:`SCENE_MIN_SHADES` bins apart;
+        otherwise ``"textured"``
         when some blob packs at least :data:`TEXTURED_MIN_PATCHES` saturated patches
         of at least :data:`TEXTURED_MIN_HUES` hues, else ``"render"``.
     """
@@ -173,12 +260,15 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
 
     rgb = _as_rgb(pixels)
     smooth = cv2.medianBlur(rgb, 5)
-    off, n_colours = _palette(smooth)
+    off, thick, n_colours, flat_fill, shades = _palette(smooth)
     saturation, patches, hues = _patchwork(smooth)
-    if off <= DRAWING_MAX_OFF_PALETTE:
+    sharp = off <= DRAWING_MAX_OFF_PALETTE and thick <= DRAWING_MAX_THICK
+    filled = n_colours <= DRAWING_MAX_COLOURS and flat_fill >= DRAWING_MIN_FLAT_FILL
+    if (sharp or filled) and shades < SCENE_MIN_SHADES:
         style = "drawing"
     elif patches >= TEXTURED_MIN_PATCHES and hues >= TEXTURED_MIN_HUES:
         style = "textured"
     else:
         style = "render"
-    return StyleEstimate(style, off, n_colours, saturation, patches, hues)
+    return StyleEstimate(style, off, thick, flat_fill, shades, n_colours, saturation, patches,
+                         hues)
