@@ -68,6 +68,7 @@ from hmlv.vision.operators.estimate import (
     IMPULSE_LEVEL,
     ImageEstimate,
     estimate_image,
+    gradient_noise_gain,
     local_gradient,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -171,8 +172,10 @@ SCENE_CORNER_END_PX = 6.0
 SCENE_T_REACH_PX, SCENE_T_MIN_DEG = 20.0, 30.0
 #: impulses above this share of the pixels are removed in scenes too
 SCENE_IMPULSE_SHARE = 5e-4
-#: Canny thresholds are at least this many times the measured Gaussian noise sigma
-NOISE_LOW, NOISE_HIGH = 1.0, 3.0
+#: Canny thresholds are at least this many times the noise of the gradient Canny sees:
+#: the measured Gaussian sigma through the smoothing and the Sobel aperture
+#: (:func:`~hmlv.vision.operators.estimate.gradient_noise_gain`)
+NOISE_LOW, NOISE_HIGH = 2.0, 6.0
 #: scenes: an edge pixel stays only where the gradient is this many times its local
 #: level over a window of this many pixels
 #: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
@@ -336,9 +339,9 @@ def denoise(pixels: np.ndarray, estimate: ImageEstimate, pipeline: str) -> np.nd
 
 
 def _canny_thresholds(p: VisionParams, estimate: ImageEstimate) -> tuple[float, float]:
-    """The preset's Canny thresholds, raised to the measured noise."""
-    return (max(p.canny.low, NOISE_LOW * estimate.sigma),
-            max(p.canny.high, NOISE_HIGH * estimate.sigma))
+    """The preset's Canny thresholds, raised to the measured noise of the gradient."""
+    noise = estimate.sigma * gradient_noise_gain(p.smoothing.ksize, p.canny.aperture)
+    return max(p.canny.low, NOISE_LOW * noise), max(p.canny.high, NOISE_HIGH * noise)
 
 
 def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,

@@ -7,9 +7,10 @@ import math
 
 import cv2
 import numpy as np
+import pytest
 
 from hmlv.vision.extract import extract_layer0
-from hmlv.vision.operators.estimate import estimate_image
+from hmlv.vision.operators.estimate import estimate_image, gradient_noise_gain
 from hmlv.vision.presets import load_preset
 
 SQUARE = [(80, 80), (240, 80), (240, 240), (80, 240)]
@@ -77,3 +78,28 @@ def test_sides_of_filled_light_on_dark_and_thick_shapes_are_found():
         missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
         assert not missed, missed
         assert math.isfinite(len(lines)) and len(lines) <= 14
+
+
+def test_gradient_noise_gain_is_the_sobel_noise_of_smoothed_white_noise():
+    rng = np.random.default_rng(11)
+    noise = rng.normal(0.0, 10.0, (400, 400)).astype(np.float32)
+    for ksize, aperture in ((9, 3), (9, 5), (5, 7), (0, 3)):
+        smooth = cv2.GaussianBlur(noise, (ksize, ksize), 0) if ksize > 1 else noise
+        measured = float(cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=aperture)[20:-20, 20:-20].std())
+        assert measured == pytest.approx(10.0 * gradient_noise_gain(ksize, aperture), rel=0.08)
+    # a wider aperture sees far more noise; smoothing sees less
+    assert gradient_noise_gain(9, 5) > 10 * gradient_noise_gain(9, 3)
+    assert gradient_noise_gain(9, 3) < gradient_noise_gain(0, 3) / 4
+
+
+@pytest.mark.parametrize("relaxed", [False, True])
+def test_gaussian_noise_gives_the_sides_and_few_noise_lines(relaxed):
+    """Both columns (the relaxed one has a 5 x 5 Sobel aperture) keep their Canny
+    thresholds above the gradient noise: the drawn sides, hardly any more."""
+    rng = np.random.default_rng(3)
+    img = _drawing((20, 20, 20), (200, 200, 200), 2).astype(float)
+    img = np.clip(img + rng.normal(0, 12, (*img.shape[:2], 1)), 0, 255).astype(np.uint8)
+    lines = list(extract_layer0(img, load_preset("synthetic", relaxed=relaxed)).lines.values())
+    missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
+    assert not missed, missed
+    assert len(lines) <= 14

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "local_gradient"]
+           "jpeg_blocking", "local_gradient", "gradient_noise_gain"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -97,6 +98,25 @@ def noise_sigma(grey: np.ndarray) -> float:
     if flat.size < 100:
         return 0.0
     return float(math.sqrt(math.pi / 2.0) * flat.mean() / 6.0)
+
+
+@lru_cache(maxsize=32)
+def gradient_noise_gain(ksize: int, aperture: int) -> float:
+    """Standard deviation of one Sobel derivative (``aperture``) of white noise of unit
+    sigma smoothed by a ``ksize`` Gaussian (``cv2.GaussianBlur``; 0 or 1: none).
+
+    Canny thresholds a magnitude whose noise level grows steeply with the aperture (a
+    5 x 5 Sobel responds about 14 times as strongly as a 3 x 3 one): times the noise
+    sigma, this puts a threshold in units of the noise the operator really sees.  The
+    gain is the L2 norm of the combined kernel, taken from its impulse response.
+    """
+    half = max(int(ksize), int(aperture), 1) + 4
+    delta = np.zeros((2 * half + 1, 2 * half + 1), np.float32)
+    delta[half, half] = 1.0
+    if ksize > 1:
+        delta = cv2.GaussianBlur(delta, (ksize, ksize), 0)
+    kernel = cv2.Sobel(delta, cv2.CV_32F, 1, 0, ksize=aperture)
+    return float(np.sqrt(np.square(kernel, dtype=np.float64).sum()))
 
 
 def jpeg_blocking(grey: np.ndarray) -> float:
