@@ -5,6 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from hmlv.vision.operators.estimate import similar_neighbours
+
 __all__ = ["canny", "canny_colour", "despeckle", "remove_impulses"]
 
 
@@ -96,19 +98,16 @@ def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1)
     ndarray
         ``uint8[h, w]``, a copy.
     """
-    img = grey.astype(np.int16)
-    med = cv2.medianBlur(grey, ksize=3).astype(np.int16)
-    padded = np.pad(img, 1, mode="reflect")
-    h, w = img.shape
-    similar = np.zeros((h, w), dtype=np.int8)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            if dy == 1 and dx == 1:
-                continue
-            similar += np.abs(padded[dy : dy + h, dx : dx + w] - img) <= threshold
-    impulse = (np.abs(img - med) > threshold) & (similar <= max_similar)
+    med = cv2.medianBlur(grey, ksize=3)
+    # only pixels far from their median can be impulses: their neighbours are counted
+    # there alone (a few per cent of a drawing's pixels), not over the whole image
+    far = np.flatnonzero(cv2.absdiff(grey, med) > threshold)
     out = grey.copy()
-    out[impulse] = med[impulse].astype(np.uint8)
+    if far.size == 0:
+        return out
+    similar = similar_neighbours(grey, far, threshold, cv2.BORDER_REFLECT_101)
+    hit = far[similar <= max_similar]
+    out.reshape(-1)[hit] = med.reshape(-1)[hit]
     return out
 
 

@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "local_gradient", "gradient_noise_gain"]
+           "jpeg_blocking", "local_gradient", "gradient_noise_gain", "similar_neighbours"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -57,20 +57,30 @@ def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
     eight neighbours is within ``level / 2`` of it (a stroke's pixels have neighbours
     like themselves).
     """
-    med = cv2.medianBlur(grey, 3)
-    diff = cv2.absdiff(grey, med)
-    ys, xs = np.nonzero(diff > level)
-    if ys.size == 0:
+    far = np.flatnonzero(cv2.absdiff(grey, cv2.medianBlur(grey, 3)) > level)
+    if far.size == 0:
         return 0.0
-    pad = np.pad(grey.astype(np.int16), 1, mode="edge")
-    centre = pad[ys + 1, xs + 1]
-    similar = np.zeros(ys.size, np.int8)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            if dy == 1 and dx == 1:
-                continue
-            similar += np.abs(pad[ys + dy, xs + dx] - centre) <= level / 2
+    similar = similar_neighbours(grey, far, level / 2, cv2.BORDER_REPLICATE)
     return float(np.count_nonzero(similar <= 1)) / grey.size
+
+
+def similar_neighbours(grey: np.ndarray, flat: np.ndarray, level: float,
+                       border: int = cv2.BORDER_REFLECT_101) -> np.ndarray:
+    """How many of the eight neighbours of each pixel at flat indices ``flat`` of a grey
+    ``uint8`` image lie within ``level`` grey levels of it (``int8``; the image's
+    border extended by the OpenCV ``border`` mode).
+
+    Only the pixels asked about are visited: impulse tests look at the few pixels far
+    from their median, not at the whole image.
+    """
+    w = grey.shape[1]
+    values = cv2.copyMakeBorder(grey, 1, 1, 1, 1, border).astype(np.int16).reshape(-1)
+    at = (flat // w + 1) * (w + 2) + flat % w + 1
+    centre = values[at]
+    similar = np.zeros(flat.size, dtype=np.int8)
+    for off in (-w - 3, -w - 2, -w - 1, -1, 1, w + 1, w + 2, w + 3):
+        similar += np.abs(values[at + off] - centre) <= level
+    return similar
 
 
 def noise_sigma(grey: np.ndarray) -> float:
