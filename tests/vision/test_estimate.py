@@ -93,12 +93,19 @@ def test_gradient_noise_gain_is_the_sobel_noise_of_smoothed_white_noise():
 
 
 @pytest.mark.parametrize("relaxed", [False, True])
-def test_gaussian_noise_gives_the_sides_and_few_noise_lines(relaxed):
+@pytest.mark.parametrize("impulses", [0.0, 0.02])
+def test_gaussian_noise_gives_the_sides_and_few_noise_lines(relaxed, impulses):
     """Both columns (the relaxed one has a 5 x 5 Sobel aperture) keep their Canny
-    thresholds above the gradient noise: the drawn sides, hardly any more."""
+    thresholds above the gradient noise: the drawn sides, hardly any more; also when
+    salt and pepper lie over the Gaussian noise (the sigma is measured with the
+    impulses alone removed, not under a median that would hide the Gaussian part)."""
     rng = np.random.default_rng(3)
     img = _drawing((20, 20, 20), (200, 200, 200), 2).astype(float)
     img = np.clip(img + rng.normal(0, 12, (*img.shape[:2], 1)), 0, 255).astype(np.uint8)
+    spots = rng.random(img.shape[:2])
+    img[spots < impulses / 2] = 0
+    img[spots > 1 - impulses / 2] = 255
+    assert 9.0 <= estimate_image(img).sigma <= 14.0
     lines = list(extract_layer0(img, load_preset("synthetic", relaxed=relaxed)).lines.values())
     missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
     assert not missed, missed

@@ -57,11 +57,16 @@ def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
     eight neighbours is within ``level / 2`` of it (a stroke's pixels have neighbours
     like themselves).
     """
-    far = np.flatnonzero(cv2.absdiff(grey, cv2.medianBlur(grey, 3)) > level)
+    return float(_impulses(grey, level)[0].size) / grey.size
+
+
+def _impulses(grey: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the impulses of :func:`impulse_fraction`, and the 3 x 3 median."""
+    med = cv2.medianBlur(grey, 3)
+    far = np.flatnonzero(cv2.absdiff(grey, med) > level)
     if far.size == 0:
-        return 0.0
-    similar = similar_neighbours(grey, far, level / 2, cv2.BORDER_REPLICATE)
-    return float(np.count_nonzero(similar <= 1)) / grey.size
+        return far, med
+    return far[similar_neighbours(grey, far, level / 2, cv2.BORDER_REPLICATE) <= 1], med
 
 
 def similar_neighbours(grey: np.ndarray, flat: np.ndarray, level: float,
@@ -201,8 +206,14 @@ def estimate_image(image: np.ndarray) -> ImageEstimate:
     """
     grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     h, w = grey.shape
-    impulses = impulse_fraction(grey)
-    clean = cv2.medianBlur(grey, 3) if impulses > 0.001 else grey
+    found, med = _impulses(grey, IMPULSE_LEVEL)
+    impulses = float(found.size) / grey.size
+    # the impulses alone replaced by their median: the rest (strokes, Gaussian noise
+    # under the impulses) stays as the edge stages will see it
+    clean = grey
+    if found.size:
+        clean = grey.copy()
+        clean.reshape(-1)[found] = med.reshape(-1)[found]
     level, mask = cv2.threshold(clean, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     light = mask > 0
     dark_ink = np.count_nonzero(light) >= light.size / 2
