@@ -9,7 +9,8 @@ view:
 3. :func:`denoise` - impulse noise removed where the estimate (or a drawing) calls for
    it;
 4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, per colour
-   channel in scenes) with thresholds raised to the measured noise, the dilated band,
+   channel in scenes) with thresholds raised to the measured noise (and in drawings to
+   shares of the ink's edge), the dilated band,
    the closed band and its ridge;
 5. :func:`drawing_primitives` or :func:`scene_primitives` - sectors and line
    segments: in drawings, curves standing alone first, then Hough segments on the band
@@ -69,6 +70,7 @@ from hmlv.vision.operators.estimate import (
     ImageEstimate,
     estimate_image,
     gradient_noise_gain,
+    gradient_step_gain,
     local_gradient,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -176,6 +178,12 @@ SCENE_IMPULSE_SHARE = 5e-4
 #: the measured Gaussian sigma through the smoothing and the Sobel aperture
 #: (:func:`~hmlv.vision.operators.estimate.gradient_noise_gain`)
 NOISE_LOW, NOISE_HIGH = 2.0, 6.0
+#: drawings: Canny thresholds are at least these shares of the gradient of an edge of
+#: the ink's measured contrast (:func:`~hmlv.vision.operators.estimate.gradient_step_gain`):
+#: JPEG ringing and faint colour speckle that survive the impulse filter stay below
+#: them; the initial column's thresholds lie above them already, the relaxed column's
+#: (a 5 x 5 aperture at 50 / 100) at a fiftieth of a stroke's edge would trace them
+INK_LOW, INK_HIGH = 0.02, 0.1
 #: scenes: an edge pixel stays only where the gradient is this many times its local
 #: level over a window of this many pixels
 #: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
@@ -339,9 +347,15 @@ def denoise(pixels: np.ndarray, estimate: ImageEstimate, pipeline: str) -> np.nd
 
 
 def _canny_thresholds(p: VisionParams, estimate: ImageEstimate) -> tuple[float, float]:
-    """The preset's Canny thresholds, raised to the measured noise of the gradient."""
+    """The preset's Canny thresholds, raised to the measured noise of the gradient and,
+    in drawings, to shares of the ink's edge (:data:`INK_LOW`, :data:`INK_HIGH`)."""
     noise = estimate.sigma * gradient_noise_gain(p.smoothing.ksize, p.canny.aperture)
-    return max(p.canny.low, NOISE_LOW * noise), max(p.canny.high, NOISE_HIGH * noise)
+    low, high = max(p.canny.low, NOISE_LOW * noise), max(p.canny.high, NOISE_HIGH * noise)
+    if p.pipeline == "drawing":
+        ink = estimate.contrast * gradient_step_gain(p.smoothing.ksize, p.canny.aperture)
+        high = max(high, INK_HIGH * ink)
+        low = max(low, INK_LOW * ink)
+    return low, high
 
 
 def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,

@@ -10,7 +10,11 @@ import numpy as np
 import pytest
 
 from hmlv.vision.extract import extract_layer0
-from hmlv.vision.operators.estimate import estimate_image, gradient_noise_gain
+from hmlv.vision.operators.estimate import (
+    estimate_image,
+    gradient_noise_gain,
+    gradient_step_gain,
+)
 from hmlv.vision.presets import load_preset
 
 SQUARE = [(80, 80), (240, 80), (240, 240), (80, 240)]
@@ -107,6 +111,36 @@ def test_gaussian_noise_gives_the_sides_and_few_noise_lines(relaxed, impulses):
     img[spots > 1 - impulses / 2] = 255
     assert 9.0 <= estimate_image(img).sigma <= 14.0
     lines = list(extract_layer0(img, load_preset("synthetic", relaxed=relaxed)).lines.values())
+    missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
+    assert not missed, missed
+    assert len(lines) <= 14
+
+
+def test_gradient_step_gain_is_what_canny_sees_of_an_edge():
+    img = np.full((60, 80), 40, np.uint8)
+    img[:, 40:] = 140                                   # a vertical step of contrast 100
+    for ksize, aperture in ((9, 3), (9, 5)):
+        smooth = cv2.GaussianBlur(img, (ksize, ksize), 0)
+        edge = 100 * gradient_step_gain(ksize, aperture)
+        assert cv2.Canny(smooth, 0.9 * edge, 0.95 * edge, apertureSize=aperture).any()
+        assert not cv2.Canny(smooth, 1.05 * edge, 1.1 * edge, apertureSize=aperture).any()
+    assert estimate_image(_drawing((20, 20, 20), (220, 220, 220), 4)).contrast == \
+        pytest.approx(200, abs=25)
+
+
+@pytest.mark.parametrize("damage", ["jpeg", "speckle"])
+def test_relaxed_look_ignores_jpeg_ringing_and_colour_speckle(damage):
+    """Artefacts far weaker than the ink's edges (JPEG ringing, colour speckle the
+    impulse test does not see in grey) stay under the relaxed column's thresholds."""
+    img = _drawing((30, 60, 150), (245, 240, 230), 3)
+    if damage == "jpeg":
+        _, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 20])
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+    else:
+        rng = np.random.default_rng(8)
+        spots = rng.random(img.shape[:2]) < 0.04
+        img[spots] = rng.integers(0, 256, (int(spots.sum()), 3))
+    lines = list(extract_layer0(img, load_preset("synthetic", relaxed=True)).lines.values())
     missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
     assert not missed, missed
     assert len(lines) <= 14

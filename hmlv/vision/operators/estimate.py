@@ -3,10 +3,11 @@
 :func:`estimate_image` returns an :class:`ImageEstimate`: the ink's polarity (dark on
 light or light on dark, Otsu's split of the grey histogram with the ink the minority
 class), its stroke width (twice the distance-transform value on the ink's ridge), the
-share of ink, whether shapes are filled, the image's scale (its diagonal), and the
-noise: the fraction of impulse pixels (far from their 3 x 3 median), the Gaussian
-sigma of Immerkaer (1996) measured away from edges, and JPEG blocking (gradient on the
-8-pixel block grid against elsewhere).
+share of ink and its contrast with the paper, whether shapes are filled, the image's
+scale (its diagonal), and the noise: the fraction of impulse pixels (far from their
+3 x 3 median), the Gaussian sigma of Immerkaer (1996) measured away from edges with
+the impulses removed, and JPEG blocking (gradient on the 8-pixel block grid against
+elsewhere).
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "local_gradient", "gradient_noise_gain", "similar_neighbours"]
+           "jpeg_blocking", "local_gradient", "gradient_noise_gain",
+           "gradient_step_gain", "similar_neighbours"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -48,6 +50,8 @@ class ImageEstimate:
     sigma: float
     #: ratio of the mean gradient across 8-pixel block borders to elsewhere (1: none)
     blocking: float
+    #: grey-level difference between the paper's and the ink's medians
+    contrast: float = 0.0
 
 
 def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
@@ -132,6 +136,18 @@ def gradient_noise_gain(ksize: int, aperture: int) -> float:
         delta = cv2.GaussianBlur(delta, (ksize, ksize), 0)
     kernel = cv2.Sobel(delta, cv2.CV_32F, 1, 0, ksize=aperture)
     return float(np.sqrt(np.square(kernel, dtype=np.float64).sum()))
+
+
+@lru_cache(maxsize=32)
+def gradient_step_gain(ksize: int, aperture: int) -> float:
+    """Largest Sobel derivative (``aperture``) of a unit step smoothed by a ``ksize``
+    Gaussian: what an edge of contrast 1 gives Canny."""
+    step = np.zeros((9, 64), np.float32)
+    step[:, 32:] = 1.0
+    if ksize > 1:
+        step = cv2.GaussianBlur(step, (ksize, ksize), 0, borderType=cv2.BORDER_REPLICATE)
+    grad = cv2.Sobel(step, cv2.CV_32F, 1, 0, ksize=aperture, borderType=cv2.BORDER_REPLICATE)
+    return float(np.abs(grad[4]).max())
 
 
 def jpeg_blocking(grey: np.ndarray) -> float:
@@ -230,4 +246,14 @@ def estimate_image(image: np.ndarray) -> ImageEstimate:
         impulse_share=impulses,
         sigma=noise_sigma(clean),
         blocking=jpeg_blocking(grey),
+        contrast=_contrast(clean, ink),
     )
+
+
+def _contrast(grey: np.ndarray, ink: np.ndarray) -> float:
+    """Difference between the medians of the paper and of the ink (0 without either)."""
+    paper = grey[::2, ::2][~ink[::2, ::2]]
+    inked = grey[::2, ::2][ink[::2, ::2]]
+    if not paper.size or not inked.size:
+        return 0.0
+    return abs(float(np.median(paper)) - float(np.median(inked)))
