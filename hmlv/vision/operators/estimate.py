@@ -99,13 +99,22 @@ def noise_sigma(grey: np.ndarray) -> float:
     and under 3 times its median plus 8) count, so drawings' strokes do not read as
     noise.
     """
-    g = grey.astype(np.float32)
-    kernel = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
-    # every other pixel of every other row: the estimate, at a quarter of the cost
-    lap = np.abs(cv2.filter2D(g, -1, kernel, borderType=cv2.BORDER_REPLICATE))[1:-1:2, 1:-1:2]
-    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1:2, 1:-1:2]
-    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1:2, 1:-1:2]
-    mag = cv2.magnitude(gx, gy).ravel()
+    g = grey.astype(np.int16)
+    h, w = g.shape
+    if h < 3 or w < 3:
+        return 0.0
+
+    def at(dy: int, dx: int) -> np.ndarray:
+        # every other pixel of every other row (the estimate at a quarter of the
+        # cost), shifted by (dy, dx): the 3 x 3 filters below need no border
+        return g[1 + dy : h - 1 + dy : 2, 1 + dx : w - 1 + dx : 2]
+
+    corners = at(-1, -1) + at(-1, 1) + at(1, -1) + at(1, 1)
+    sides = at(-1, 0) + at(0, -1) + at(0, 1) + at(1, 0)
+    lap = np.abs(corners - 2 * sides + 4 * at(0, 0))
+    gx = (at(-1, 1) + 2 * at(0, 1) + at(1, 1) - at(-1, -1) - 2 * at(0, -1) - at(1, -1))
+    gy = (at(1, -1) + 2 * at(1, 0) + at(1, 1) - at(-1, -1) - 2 * at(-1, 0) - at(-1, 1))
+    mag = cv2.magnitude(gx.astype(np.float32), gy.astype(np.float32)).ravel()
     if mag.size < 100:
         return 0.0
     # percentiles from a histogram of whole grey levels (np.partition is slow on the
@@ -116,7 +125,7 @@ def noise_sigma(grey: np.ndarray) -> float:
     flat = lap.ravel()[mag <= limit]
     if flat.size < 100:
         return 0.0
-    return float(math.sqrt(math.pi / 2.0) * flat.mean() / 6.0)
+    return float(math.sqrt(math.pi / 2.0) * flat.mean(dtype=np.float64) / 6.0)
 
 
 @lru_cache(maxsize=32)
@@ -252,8 +261,16 @@ def estimate_image(image: np.ndarray) -> ImageEstimate:
 
 def _contrast(grey: np.ndarray, ink: np.ndarray) -> float:
     """Difference between the medians of the paper and of the ink (0 without either)."""
-    paper = grey[::2, ::2][~ink[::2, ::2]]
-    inked = grey[::2, ::2][ink[::2, ::2]]
-    if not paper.size or not inked.size:
+    sub, inked = grey[::2, ::2], ink[::2, ::2]
+    both = np.bincount(sub.ravel(), minlength=256)
+    ink_hist = np.bincount(sub[inked], minlength=256)
+    paper_hist = both - ink_hist
+    if not ink_hist.any() or not paper_hist.any():
         return 0.0
-    return abs(float(np.median(paper)) - float(np.median(inked)))
+    return abs(_histogram_median(paper_hist) - _histogram_median(ink_hist))
+
+
+def _histogram_median(hist: np.ndarray) -> float:
+    """The grey level at the middle of a histogram's mass."""
+    cum = np.cumsum(hist)
+    return float(np.searchsorted(cum, 0.5 * cum[-1]))
