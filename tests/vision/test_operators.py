@@ -456,3 +456,23 @@ def test_fit_sectors_reads_a_small_thick_square_as_no_sector():
     cv2.circle(img, (400, 200), 25, 20, 5)                     # a wheel of the same size
     found = fit_sectors(closed_band(img))
     assert len(found) == 1 and math.dist(found[0].center, (400, 200)) <= 3
+
+
+def test_despeckle_keeps_one_pixel_strokes_on_a_noisy_image():
+    """The harder pass (pepper stuck to strokes) must not take a 1 px line's pixels for
+    impulses: their similar neighbours lie on opposite sides of them."""
+    from hmlv.vision.operators.edges import despeckle
+
+    img = blank(240, 240, value=245)
+    cv2.rectangle(img, (30, 30), (120, 120), 20, 1)             # 1 px, no anti-aliasing
+    cv2.line(img, (140, 30), (220, 200), 20, 1)
+    cv2.circle(img, (80, 180), 40, 20, 1)
+    stroke = img < 128
+    rng = np.random.default_rng(7)
+    noisy = img.copy()
+    spots = (rng.random(img.shape) < 0.03) & ~cv2.dilate(stroke.astype(np.uint8), np.ones((5, 5))
+                                                       ).astype(bool)
+    noisy[spots] = 0
+    out = despeckle(noisy, threshold=60)
+    assert (out[stroke] < 128).mean() >= 0.97                   # the strokes stay
+    assert (out[spots] > 128).mean() >= 0.97                    # the pepper goes

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from hmlv.vision.operators.estimate import similar_neighbours
+from hmlv.vision.operators.estimate import stray_pixels
 
 __all__ = ["canny", "canny_colour", "despeckle", "remove_impulses"]
 
@@ -80,9 +80,11 @@ def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1)
 
     A pixel is an impulse when it differs from the median of its 3 x 3 neighbourhood by
     more than ``threshold`` and at most ``max_similar`` of its 8 neighbours lie within
-    ``threshold`` of its own value.  A plain median filter also eats into thin strokes
-    (a 2 px diagonal line has fewer than five dark pixels in some windows); a stroke
-    pixel has at least two similar neighbours along the stroke, so it is kept.
+    ``threshold`` of its own value, none two of them on nearly opposite sides
+    (:func:`~hmlv.vision.operators.estimate.stray_pixels`).  A plain median filter also
+    eats into thin strokes (a 2 px diagonal line has fewer than five dark pixels in some
+    windows); a stroke pixel has similar neighbours on both sides along the stroke, so
+    it is kept, even a 1 px line's with only two of them.
 
     Parameters
     ----------
@@ -105,8 +107,7 @@ def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1)
     out = grey.copy()
     if far.size == 0:
         return out
-    similar = similar_neighbours(grey, far, threshold, cv2.BORDER_REFLECT_101)
-    hit = far[similar <= max_similar]
+    hit = far[stray_pixels(grey, far, threshold, max_similar, cv2.BORDER_REFLECT_101)]
     out.reshape(-1)[hit] = med.reshape(-1)[hit]
     return out
 

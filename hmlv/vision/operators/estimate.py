@@ -21,7 +21,7 @@ import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
            "jpeg_blocking", "local_gradient", "gradient_noise_gain",
-           "gradient_step_gain", "similar_neighbours"]
+           "gradient_step_gain", "stray_pixels"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -70,14 +70,17 @@ def _impulses(grey: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
     far = np.flatnonzero(cv2.absdiff(grey, med) > level)
     if far.size == 0:
         return far, med
-    return far[similar_neighbours(grey, far, level / 2, cv2.BORDER_REPLICATE) <= 1], med
+    return far[stray_pixels(grey, far, level / 2, 1, cv2.BORDER_REPLICATE)], med
 
 
-def similar_neighbours(grey: np.ndarray, flat: np.ndarray, level: float,
-                       border: int = cv2.BORDER_REFLECT_101) -> np.ndarray:
-    """How many of the eight neighbours of each pixel at flat indices ``flat`` of a grey
-    ``uint8`` image lie within ``level`` grey levels of it (``int8``; the image's
-    border extended by the OpenCV ``border`` mode).
+def stray_pixels(grey: np.ndarray, flat: np.ndarray, level: float, max_similar: int = 1,
+                 border: int = cv2.BORDER_REFLECT_101) -> np.ndarray:
+    """Which pixels at flat indices ``flat`` of a grey ``uint8`` image stand apart: at
+    most ``max_similar`` of their eight neighbours lie within ``level`` grey levels of
+    them, and no two of those on nearly opposite sides (135 degrees apart or more: the
+    pixel would continue a stroke through it, as a 1 px line's pixels do, rather than
+    stick to one side of something).  The image's border is extended by the OpenCV
+    ``border`` mode.
 
     Only the pixels asked about are visited: impulse tests look at the few pixels far
     from their median, not at the whole image.
@@ -86,10 +89,19 @@ def similar_neighbours(grey: np.ndarray, flat: np.ndarray, level: float,
     values = cv2.copyMakeBorder(grey, 1, 1, 1, 1, border).astype(np.int16).reshape(-1)
     at = (flat // w + 1) * (w + 2) + flat % w + 1
     centre = values[at]
-    similar = np.zeros(flat.size, dtype=np.int8)
-    for off in (-w - 3, -w - 2, -w - 1, -1, 1, w + 1, w + 2, w + 3):
-        similar += np.abs(values[at + off] - centre) <= level
-    return similar
+    ring = np.zeros(flat.size, dtype=np.uint8)
+    for bit, (dy, dx) in enumerate(_RING):
+        near = np.abs(values[at + dy * (w + 2) + dx] - centre) <= level
+        ring |= near.astype(np.uint8) << bit
+    return (_BIT_COUNT[ring] <= max_similar) & ~_THROUGH[ring]
+
+
+#: :func:`stray_pixels`: the eight neighbours clockwise from the upper left, (dy, dx);
+#: bits set in a ring of them; rings with two set bits 135 degrees apart or more
+_RING = ((-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1))
+_BIT_COUNT = np.array([bin(m).count("1") for m in range(256)], dtype=np.uint8)
+_THROUGH = np.array([any(m >> i & 1 and m >> j & 1 and min((j - i) % 8, (i - j) % 8) >= 3
+                         for i in range(8) for j in range(i + 1, 8)) for m in range(256)])
 
 
 def noise_sigma(grey: np.ndarray) -> float:
