@@ -336,12 +336,14 @@ def crop_and_zoom(image: np.ndarray, roi: tuple[int, int, int, int] | None,
 def denoise(pixels: np.ndarray, estimate: ImageEstimate, pipeline: str) -> np.ndarray:
     """Stage 3: the grey image with impulse noise removed.
 
-    Drawings always go through :func:`~hmlv.vision.operators.edges.despeckle` (it
-    leaves a clean drawing as it was); scenes when the estimated impulse share exceeds
-    :data:`SCENE_IMPULSE_SHARE`.
+    Drawings go through :func:`~hmlv.vision.operators.edges.despeckle` when the
+    estimate found any impulse (it leaves a clean drawing as it was: a pixel it would
+    replace is an impulse of the estimate too); scenes when the estimated impulse share
+    exceeds :data:`SCENE_IMPULSE_SHARE`.
     """
     grey = as_grey(pixels)
-    if pipeline == "drawing" or estimate.impulse_share > SCENE_IMPULSE_SHARE:
+    limit = 0.0 if pipeline == "drawing" else SCENE_IMPULSE_SHARE
+    if estimate.impulse_share > limit:
         grey = despeckle(grey, threshold=IMPULSE_LEVEL)
     return grey
 
@@ -714,7 +716,7 @@ def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, merge
                           max_gap=max_gap * zoom, rho=1.0, theta_deg=1.0)
     if len(thin) == 0:
         return segs
-    ys, xs = np.nonzero(rest_edges)
+    ys, xs = np.divmod(np.flatnonzero(rest_edges), rest_edges.shape[1])  # np.nonzero: slow
     thin = straight_segments(merge_segments(thin, **merge),
                              np.stack([xs, ys], axis=1).astype(np.float64), **straight)
     if len(thin) == 0:
