@@ -14,6 +14,7 @@ from hmlv.vision.operators.estimate import (
     estimate_image,
     gradient_noise_gain,
     gradient_step_gain,
+    stroke_width,
 )
 from hmlv.vision.presets import load_preset
 
@@ -144,3 +145,24 @@ def test_relaxed_look_ignores_jpeg_ringing_and_colour_speckle(damage):
     missed = [s for s in _sides(SQUARE) + _sides(TRIANGLE) if not _covered(s, lines)]
     assert not missed, missed
     assert len(lines) <= 14
+
+
+def _stroke_width_whole_image(ink):
+    """The definition, on the whole image: twice the median ridge distance, less one."""
+    dist = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    ridge = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist > 0)
+    return max(1.0, 2.0 * float(np.median(dist[ridge])) - 1.0)
+
+
+def test_stroke_width_on_the_ink_box_is_the_whole_image_value():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        ink = np.zeros((120, 160), np.uint8)
+        for _ in range(3):   # bars of random width, some running off the image
+            x, y = (int(v) for v in rng.integers(-20, 150, 2))
+            cv2.line(ink, (x, y), (x + int(rng.integers(20, 90)), y + int(rng.integers(-40, 40))),
+                     1, int(rng.integers(1, 9)))
+        mask = ink > 0
+        if mask.any():
+            assert stroke_width(mask) == pytest.approx(_stroke_width_whole_image(mask), abs=1e-4)
+    assert stroke_width(np.zeros((10, 10), bool)) == 0.0

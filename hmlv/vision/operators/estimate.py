@@ -223,7 +223,12 @@ def stroke_width(ink: np.ndarray) -> float:
     """
     if not ink.any():
         return 0.0
-    dist = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    # the ink's bounding box with a ring of paper around it where the image goes on:
+    # the same distances (every path to paper outside crosses the ring) on fewer pixels
+    x, y, w, h = cv2.boundingRect(ink.astype(np.uint8))
+    x0, y0 = max(0, x - 1), max(0, y - 1)
+    x1, y1 = min(ink.shape[1], x + w + 1), min(ink.shape[0], y + h + 1)
+    dist = cv2.distanceTransform(ink[y0:y1, x0:x1].astype(np.uint8), cv2.DIST_L2, 3)
     ridge = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist > 0)
     values = dist[ridge]
     return float(max(1.0, 2.0 * np.median(values) - 1.0)) if values.size else 1.0
