@@ -9,7 +9,8 @@ view:
 3. :func:`denoise` - impulse noise removed where the estimate (or a drawing) calls for
    it;
 4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, per colour
-   channel in scenes) with thresholds raised to the measured noise, the dilated band,
+   channel in scenes) with thresholds raised to the measured noise (and in drawings to
+   shares of the ink's edge), the dilated band,
    the closed band and its ridge;
 5. :func:`drawing_primitives` or :func:`scene_primitives` - sectors and line
    segments: in drawings, curves standing alone first, then Hough segments on the band
@@ -68,6 +69,8 @@ from hmlv.vision.operators.estimate import (
     IMPULSE_LEVEL,
     ImageEstimate,
     estimate_image,
+    gradient_noise_gain,
+    gradient_step_gain,
     local_gradient,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth
@@ -171,8 +174,16 @@ SCENE_CORNER_END_PX = 6.0
 SCENE_T_REACH_PX, SCENE_T_MIN_DEG = 20.0, 30.0
 #: impulses above this share of the pixels are removed in scenes too
 SCENE_IMPULSE_SHARE = 5e-4
-#: Canny thresholds are at least this many times the measured Gaussian noise sigma
-NOISE_LOW, NOISE_HIGH = 1.0, 3.0
+#: Canny thresholds are at least this many times the noise of the gradient Canny sees:
+#: the measured Gaussian sigma through the smoothing and the Sobel aperture
+#: (:func:`~hmlv.vision.operators.estimate.gradient_noise_gain`)
+NOISE_LOW, NOISE_HIGH = 2.0, 6.0
+#: drawings: Canny thresholds are at least these shares of the gradient of an edge of
+#: the ink's measured contrast (:func:`~hmlv.vision.operators.estimate.gradient_step_gain`):
+#: JPEG ringing and faint colour speckle that survive the impulse filter stay below
+#: them; the initial column's thresholds lie above them already, the relaxed column's
+#: (a 5 x 5 aperture at 50 / 100) at a fiftieth of a stroke's edge would trace them
+INK_LOW, INK_HIGH = 0.02, 0.1
 #: scenes: an edge pixel stays only where the gradient is this many times its local
 #: level over a window of this many pixels
 #: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
@@ -325,20 +336,28 @@ def crop_and_zoom(image: np.ndarray, roi: tuple[int, int, int, int] | None,
 def denoise(pixels: np.ndarray, estimate: ImageEstimate, pipeline: str) -> np.ndarray:
     """Stage 3: the grey image with impulse noise removed.
 
-    Drawings always go through :func:`~hmlv.vision.operators.edges.despeckle` (it
-    leaves a clean drawing as it was); scenes when the estimated impulse share exceeds
-    :data:`SCENE_IMPULSE_SHARE`.
+    Drawings go through :func:`~hmlv.vision.operators.edges.despeckle` when the
+    estimate found any impulse (it leaves a clean drawing as it was: a pixel it would
+    replace is an impulse of the estimate too); scenes when the estimated impulse share
+    exceeds :data:`SCENE_IMPULSE_SHARE`.
     """
     grey = as_grey(pixels)
-    if pipeline == "drawing" or estimate.impulse_share > SCENE_IMPULSE_SHARE:
+    limit = 0.0 if pipeline == "drawing" else SCENE_IMPULSE_SHARE
+    if estimate.impulse_share > limit:
         grey = despeckle(grey, threshold=IMPULSE_LEVEL)
     return grey
 
 
 def _canny_thresholds(p: VisionParams, estimate: ImageEstimate) -> tuple[float, float]:
-    """The preset's Canny thresholds, raised to the measured noise."""
-    return (max(p.canny.low, NOISE_LOW * estimate.sigma),
-            max(p.canny.high, NOISE_HIGH * estimate.sigma))
+    """The preset's Canny thresholds, raised to the measured noise of the gradient and,
+    in drawings, to shares of the ink's edge (:data:`INK_LOW`, :data:`INK_HIGH`)."""
+    noise = estimate.sigma * gradient_noise_gain(p.smoothing.ksize, p.canny.aperture)
+    low, high = max(p.canny.low, NOISE_LOW * noise), max(p.canny.high, NOISE_HIGH * noise)
+    if p.pipeline == "drawing":
+        ink = estimate.contrast * gradient_step_gain(p.smoothing.ksize, p.canny.aperture)
+        high = max(high, INK_HIGH * ink)
+        low = max(low, INK_LOW * ink)
+    return low, high
 
 
 def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
@@ -697,7 +716,7 @@ def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, merge
                           max_gap=max_gap * zoom, rho=1.0, theta_deg=1.0)
     if len(thin) == 0:
         return segs
-    ys, xs = np.nonzero(rest_edges)
+    ys, xs = np.divmod(np.flatnonzero(rest_edges), rest_edges.shape[1])  # np.nonzero: slow
     thin = straight_segments(merge_segments(thin, **merge),
                              np.stack([xs, ys], axis=1).astype(np.float64), **straight)
     if len(thin) == 0:

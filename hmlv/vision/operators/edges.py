@@ -5,6 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from hmlv.vision.operators.estimate import stray_pixels
+
 __all__ = ["canny", "canny_colour", "despeckle", "remove_impulses"]
 
 
@@ -78,9 +80,11 @@ def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1)
 
     A pixel is an impulse when it differs from the median of its 3 x 3 neighbourhood by
     more than ``threshold`` and at most ``max_similar`` of its 8 neighbours lie within
-    ``threshold`` of its own value.  A plain median filter also eats into thin strokes
-    (a 2 px diagonal line has fewer than five dark pixels in some windows); a stroke
-    pixel has at least two similar neighbours along the stroke, so it is kept.
+    ``threshold`` of its own value, none two of them on nearly opposite sides
+    (:func:`~hmlv.vision.operators.estimate.stray_pixels`).  A plain median filter also
+    eats into thin strokes (a 2 px diagonal line has fewer than five dark pixels in some
+    windows); a stroke pixel has similar neighbours on both sides along the stroke, so
+    it is kept, even a 1 px line's with only two of them.
 
     Parameters
     ----------
@@ -96,19 +100,15 @@ def remove_impulses(grey: np.ndarray, *, threshold: float, max_similar: int = 1)
     ndarray
         ``uint8[h, w]``, a copy.
     """
-    img = grey.astype(np.int16)
-    med = cv2.medianBlur(grey, ksize=3).astype(np.int16)
-    padded = np.pad(img, 1, mode="reflect")
-    h, w = img.shape
-    similar = np.zeros((h, w), dtype=np.int8)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            if dy == 1 and dx == 1:
-                continue
-            similar += np.abs(padded[dy : dy + h, dx : dx + w] - img) <= threshold
-    impulse = (np.abs(img - med) > threshold) & (similar <= max_similar)
+    med = cv2.medianBlur(grey, ksize=3)
+    # only pixels far from their median can be impulses: their neighbours are counted
+    # there alone (a few per cent of a drawing's pixels), not over the whole image
+    far = np.flatnonzero(cv2.absdiff(grey, med) > threshold)
     out = grey.copy()
-    out[impulse] = med[impulse].astype(np.uint8)
+    if far.size == 0:
+        return out
+    hit = far[stray_pixels(grey, far, threshold, max_similar, cv2.BORDER_REFLECT_101)]
+    out.reshape(-1)[hit] = med.reshape(-1)[hit]
     return out
 
 

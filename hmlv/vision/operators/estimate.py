@@ -3,22 +3,25 @@
 :func:`estimate_image` returns an :class:`ImageEstimate`: the ink's polarity (dark on
 light or light on dark, Otsu's split of the grey histogram with the ink the minority
 class), its stroke width (twice the distance-transform value on the ink's ridge), the
-share of ink, whether shapes are filled, the image's scale (its diagonal), and the
-noise: the fraction of impulse pixels (far from their 3 x 3 median), the Gaussian
-sigma of Immerkaer (1996) measured away from edges, and JPEG blocking (gradient on the
-8-pixel block grid against elsewhere).
+share of ink and its contrast with the paper, whether shapes are filled, the image's
+scale (its diagonal), and the noise: the fraction of impulse pixels (far from their
+3 x 3 median), the Gaussian sigma of Immerkaer (1996) measured away from edges with
+the impulses removed, and JPEG blocking (gradient on the 8-pixel block grid against
+elsewhere).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
 
 __all__ = ["ImageEstimate", "estimate_image", "stroke_width", "impulse_fraction", "noise_sigma",
-           "jpeg_blocking", "local_gradient"]
+           "jpeg_blocking", "local_gradient", "gradient_noise_gain",
+           "gradient_step_gain", "stray_pixels"]
 
 #: a pixel this far (grey levels) from its 3 x 3 median is an impulse
 IMPULSE_LEVEL = 60.0
@@ -47,6 +50,8 @@ class ImageEstimate:
     sigma: float
     #: ratio of the mean gradient across 8-pixel block borders to elsewhere (1: none)
     blocking: float
+    #: grey-level difference between the paper's and the ink's medians
+    contrast: float = 0.0
 
 
 def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
@@ -56,20 +61,47 @@ def impulse_fraction(grey: np.ndarray, level: float = IMPULSE_LEVEL) -> float:
     eight neighbours is within ``level / 2`` of it (a stroke's pixels have neighbours
     like themselves).
     """
+    return float(_impulses(grey, level)[0].size) / grey.size
+
+
+def _impulses(grey: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the impulses of :func:`impulse_fraction`, and the 3 x 3 median."""
     med = cv2.medianBlur(grey, 3)
-    diff = cv2.absdiff(grey, med)
-    ys, xs = np.nonzero(diff > level)
-    if ys.size == 0:
-        return 0.0
-    pad = np.pad(grey.astype(np.int16), 1, mode="edge")
-    centre = pad[ys + 1, xs + 1]
-    similar = np.zeros(ys.size, np.int8)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            if dy == 1 and dx == 1:
-                continue
-            similar += np.abs(pad[ys + dy, xs + dx] - centre) <= level / 2
-    return float(np.count_nonzero(similar <= 1)) / grey.size
+    far = np.flatnonzero(cv2.absdiff(grey, med) > level)
+    if far.size == 0:
+        return far, med
+    return far[stray_pixels(grey, far, level / 2, 1, cv2.BORDER_REPLICATE)], med
+
+
+def stray_pixels(grey: np.ndarray, flat: np.ndarray, level: float, max_similar: int = 1,
+                 border: int = cv2.BORDER_REFLECT_101) -> np.ndarray:
+    """Which pixels at flat indices ``flat`` of a grey ``uint8`` image stand apart: at
+    most ``max_similar`` of their eight neighbours lie within ``level`` grey levels of
+    them, and no two of those on nearly opposite sides (135 degrees apart or more: the
+    pixel would continue a stroke through it, as a 1 px line's pixels do, rather than
+    stick to one side of something).  The image's border is extended by the OpenCV
+    ``border`` mode.
+
+    Only the pixels asked about are visited: impulse tests look at the few pixels far
+    from their median, not at the whole image.
+    """
+    w = grey.shape[1]
+    values = cv2.copyMakeBorder(grey, 1, 1, 1, 1, border).astype(np.int16).reshape(-1)
+    at = (flat // w + 1) * (w + 2) + flat % w + 1
+    centre = values[at]
+    ring = np.zeros(flat.size, dtype=np.uint8)
+    for bit, (dy, dx) in enumerate(_RING):
+        near = np.abs(values[at + dy * (w + 2) + dx] - centre) <= level
+        ring |= near.astype(np.uint8) << bit
+    return (_BIT_COUNT[ring] <= max_similar) & ~_THROUGH[ring]
+
+
+#: :func:`stray_pixels`: the eight neighbours clockwise from the upper left, (dy, dx);
+#: bits set in a ring of them; rings with two set bits 135 degrees apart or more
+_RING = ((-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1))
+_BIT_COUNT = np.array([bin(m).count("1") for m in range(256)], dtype=np.uint8)
+_THROUGH = np.array([any(m >> i & 1 and m >> j & 1 and min((j - i) % 8, (i - j) % 8) >= 3
+                         for i in range(8) for j in range(i + 1, 8)) for m in range(256)])
 
 
 def noise_sigma(grey: np.ndarray) -> float:
@@ -79,13 +111,22 @@ def noise_sigma(grey: np.ndarray) -> float:
     and under 3 times its median plus 8) count, so drawings' strokes do not read as
     noise.
     """
-    g = grey.astype(np.float32)
-    kernel = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
-    # every other pixel of every other row: the estimate, at a quarter of the cost
-    lap = np.abs(cv2.filter2D(g, -1, kernel, borderType=cv2.BORDER_REPLICATE))[1:-1:2, 1:-1:2]
-    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0)[1:-1:2, 1:-1:2]
-    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1)[1:-1:2, 1:-1:2]
-    mag = cv2.magnitude(gx, gy).ravel()
+    g = grey.astype(np.int16)
+    h, w = g.shape
+    if h < 3 or w < 3:
+        return 0.0
+
+    def at(dy: int, dx: int) -> np.ndarray:
+        # every other pixel of every other row (the estimate at a quarter of the
+        # cost), shifted by (dy, dx): the 3 x 3 filters below need no border
+        return g[1 + dy : h - 1 + dy : 2, 1 + dx : w - 1 + dx : 2]
+
+    corners = at(-1, -1) + at(-1, 1) + at(1, -1) + at(1, 1)
+    sides = at(-1, 0) + at(0, -1) + at(0, 1) + at(1, 0)
+    lap = np.abs(corners - 2 * sides + 4 * at(0, 0))
+    gx = (at(-1, 1) + 2 * at(0, 1) + at(1, 1) - at(-1, -1) - 2 * at(0, -1) - at(1, -1))
+    gy = (at(1, -1) + 2 * at(1, 0) + at(1, 1) - at(-1, -1) - 2 * at(-1, 0) - at(-1, 1))
+    mag = cv2.magnitude(gx.astype(np.float32), gy.astype(np.float32)).ravel()
     if mag.size < 100:
         return 0.0
     # percentiles from a histogram of whole grey levels (np.partition is slow on the
@@ -96,7 +137,38 @@ def noise_sigma(grey: np.ndarray) -> float:
     flat = lap.ravel()[mag <= limit]
     if flat.size < 100:
         return 0.0
-    return float(math.sqrt(math.pi / 2.0) * flat.mean() / 6.0)
+    return float(math.sqrt(math.pi / 2.0) * flat.mean(dtype=np.float64) / 6.0)
+
+
+@lru_cache(maxsize=32)
+def gradient_noise_gain(ksize: int, aperture: int) -> float:
+    """Standard deviation of one Sobel derivative (``aperture``) of white noise of unit
+    sigma smoothed by a ``ksize`` Gaussian (``cv2.GaussianBlur``; 0 or 1: none).
+
+    Canny thresholds a magnitude whose noise level grows steeply with the aperture (a
+    5 x 5 Sobel responds about 14 times as strongly as a 3 x 3 one): times the noise
+    sigma, this puts a threshold in units of the noise the operator really sees.  The
+    gain is the L2 norm of the combined kernel, taken from its impulse response.
+    """
+    half = max(int(ksize), int(aperture), 1) + 4
+    delta = np.zeros((2 * half + 1, 2 * half + 1), np.float32)
+    delta[half, half] = 1.0
+    if ksize > 1:
+        delta = cv2.GaussianBlur(delta, (ksize, ksize), 0)
+    kernel = cv2.Sobel(delta, cv2.CV_32F, 1, 0, ksize=aperture)
+    return float(np.sqrt(np.square(kernel, dtype=np.float64).sum()))
+
+
+@lru_cache(maxsize=32)
+def gradient_step_gain(ksize: int, aperture: int) -> float:
+    """Largest Sobel derivative (``aperture``) of a unit step smoothed by a ``ksize``
+    Gaussian: what an edge of contrast 1 gives Canny."""
+    step = np.zeros((9, 64), np.float32)
+    step[:, 32:] = 1.0
+    if ksize > 1:
+        step = cv2.GaussianBlur(step, (ksize, ksize), 0, borderType=cv2.BORDER_REPLICATE)
+    grad = cv2.Sobel(step, cv2.CV_32F, 1, 0, ksize=aperture, borderType=cv2.BORDER_REPLICATE)
+    return float(np.abs(grad[4]).max())
 
 
 def jpeg_blocking(grey: np.ndarray) -> float:
@@ -151,7 +223,12 @@ def stroke_width(ink: np.ndarray) -> float:
     """
     if not ink.any():
         return 0.0
-    dist = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    # the ink's bounding box with a ring of paper around it where the image goes on:
+    # the same distances (every path to paper outside crosses the ring) on fewer pixels
+    x, y, w, h = cv2.boundingRect(ink.astype(np.uint8))
+    x0, y0 = max(0, x - 1), max(0, y - 1)
+    x1, y1 = min(ink.shape[1], x + w + 1), min(ink.shape[0], y + h + 1)
+    dist = cv2.distanceTransform(ink[y0:y1, x0:x1].astype(np.uint8), cv2.DIST_L2, 3)
     ridge = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist > 0)
     values = dist[ridge]
     return float(max(1.0, 2.0 * np.median(values) - 1.0)) if values.size else 1.0
@@ -171,8 +248,14 @@ def estimate_image(image: np.ndarray) -> ImageEstimate:
     """
     grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     h, w = grey.shape
-    impulses = impulse_fraction(grey)
-    clean = cv2.medianBlur(grey, 3) if impulses > 0.001 else grey
+    found, med = _impulses(grey, IMPULSE_LEVEL)
+    impulses = float(found.size) / grey.size
+    # the impulses alone replaced by their median: the rest (strokes, Gaussian noise
+    # under the impulses) stays as the edge stages will see it
+    clean = grey
+    if found.size:
+        clean = grey.copy()
+        clean.reshape(-1)[found] = med.reshape(-1)[found]
     level, mask = cv2.threshold(clean, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     light = mask > 0
     dark_ink = np.count_nonzero(light) >= light.size / 2
@@ -189,4 +272,22 @@ def estimate_image(image: np.ndarray) -> ImageEstimate:
         impulse_share=impulses,
         sigma=noise_sigma(clean),
         blocking=jpeg_blocking(grey),
+        contrast=_contrast(clean, ink),
     )
+
+
+def _contrast(grey: np.ndarray, ink: np.ndarray) -> float:
+    """Difference between the medians of the paper and of the ink (0 without either)."""
+    sub, inked = grey[::2, ::2], ink[::2, ::2]
+    both = np.bincount(sub.ravel(), minlength=256)
+    ink_hist = np.bincount(sub[inked], minlength=256)
+    paper_hist = both - ink_hist
+    if not ink_hist.any() or not paper_hist.any():
+        return 0.0
+    return abs(_histogram_median(paper_hist) - _histogram_median(ink_hist))
+
+
+def _histogram_median(hist: np.ndarray) -> float:
+    """The grey level at the middle of a histogram's mass."""
+    cum = np.cumsum(hist)
+    return float(np.searchsorted(cum, 0.5 * cum[-1]))
