@@ -188,15 +188,20 @@ def jpeg_blocking(grey: np.ndarray) -> float:
 
 
 def _gradient_magnitude(smooth: np.ndarray) -> np.ndarray:
-    """L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), largest over the channels."""
-    mag = cv2.add(np.abs(cv2.Sobel(smooth, cv2.CV_32F, 1, 0)),
-                  np.abs(cv2.Sobel(smooth, cv2.CV_32F, 0, 1)))
+    """L1 Sobel magnitude (the norm ``cv2.Canny`` thresholds), largest over the channels.
+
+    On ``uint8`` images the 3x3 Sobel sums are exact in ``int16`` (at most 2040), a
+    quarter of the memory traffic of ``float32`` planes; the result is the same.
+    """
+    depth = cv2.CV_16S if smooth.dtype == np.uint8 else cv2.CV_32F
+    mag = cv2.add(cv2.absdiff(cv2.Sobel(smooth, depth, 1, 0), 0),
+                  cv2.absdiff(cv2.Sobel(smooth, depth, 0, 1), 0))
     if mag.ndim == 3:
         planes = cv2.split(mag)
         mag = planes[0]
         for plane in planes[1:]:
-            mag = np.maximum(mag, plane)
-    return mag
+            mag = cv2.max(mag, plane)
+    return mag.astype(np.float32, copy=False)
 
 
 def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.ndarray]:
