@@ -13,6 +13,12 @@
   pixels are grouped into blobs (dilated so that thin grid lines join them); the
   largest count of separate patches in one blob, and the number of hues among
   them, tell the two apart.
+* **background spread** -- a drawing's sheet is flat: averaged over patches away from
+  the ink it keeps one level (noise averages out).  A rendered or photographed
+  table is lit unevenly (the light falls off across it) or textured, so its patch
+  means spread over many levels.  A lone object on a softly lit table leaves few
+  pixels in between (the first measure alone takes it for a drawing); the spread,
+  compared with the sheet's own pixel-to-patch variation (noise), tells it apart.
 
 The measures are relative (shares of pixels, counts of patches), so they do not
 depend on the image size, the ink or background colour, or the line width.
@@ -43,6 +49,13 @@ _SATURATED = 190
 #: fewest patches and hues in one blob of a textured object
 TEXTURED_MIN_PATCHES = 4
 TEXTURED_MIN_HUES = 2
+#: a picture whose background patch means spread (95th less 5th percentile, grey levels)
+#: by at least this much, and by :data:`SPREAD_NOISE_RATIO` times the background's mean
+#: deviation from its patch means, is lit or textured like a scene, not a flat sheet
+RENDER_MIN_SPREAD = 6.0
+SPREAD_NOISE_RATIO = 4.0
+#: patches of this share of the shorter image side (at least 5 px)
+_PATCH_REL = 1.0 / 32.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +75,10 @@ class StyleEstimate:
         Largest number of separate saturated patches packed in one blob.
     hues : int
         Number of hues (30-degree bins) among that blob's patches.
+    spread : float
+        Spread of the background's patch means (grey levels, see :func:`background_spread`).
+    grain : float
+        Mean deviation of background pixels from their patch mean (noise, fine texture).
     """
 
     style: str
@@ -70,6 +87,8 @@ class StyleEstimate:
     saturation: float
     patches: int
     hues: int
+    spread: float = 0.0
+    grain: float = 0.0
 
 
 def _as_rgb(pixels: np.ndarray) -> np.ndarray:
@@ -91,7 +110,57 @@ def _as_rgb(pixels: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(img)
 
 
-def _palette(smooth: np.ndarray) -> tuple[float, int]:
+def _background_centre(smooth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest channel difference of each pixel from the background colour (the most
+    common colour, 16 levels per channel), and the bincount of those colours."""
+    import cv2
+
+    q = (smooth >> 4).astype(np.int32)
+    key = ((q[..., 0] << 8) | (q[..., 1] << 4) | q[..., 2]).ravel()
+    counts = np.bincount(key, minlength=4096)
+    background = smooth.reshape(-1, 3)[key == int(np.argmax(counts))]
+    centre = np.round(background.mean(axis=0)).astype(np.uint8)
+    return cv2.absdiff(smooth, np.full_like(smooth, centre)).max(axis=2), counts
+
+
+def background_spread(smooth: np.ndarray, diff: np.ndarray) -> tuple[float, float]:
+    """Spread of the background's patch means and its grain, in grey levels.
+
+    Background pixels are those within ``_NEAR_LEVELS`` of the background colour
+    (``diff``, :func:`_background_centre`); only pixels whose whole patch (a square of
+    :data:`_PATCH_REL` of the shorter side) is background count, so no ink enters a
+    mean.  ``spread`` is the 95th less the 5th percentile of the patch means of the
+    grey image; ``grain`` the mean absolute deviation of those pixels from their
+    patch mean (noise or fine texture, which the spread must exceed).
+
+    Examples
+    --------
+    >>> flat = np.full((96, 128, 3), 200, np.uint8)
+    >>> d = np.zeros((96, 128), np.uint8)
+    >>> background_spread(flat, d)
+    (0.0, 0.0)
+    >>> ramp = np.repeat(np.linspace(150, 200, 128).astype(np.uint8)[None, :, None], 96, 0)
+    >>> spread, grain = background_spread(np.repeat(ramp, 3, axis=2), d)
+    >>> bool(spread > 30 and grain < 1)
+    True
+    """
+    import cv2
+
+    side = max(5, round(min(smooth.shape[:2]) * _PATCH_REL)) | 1
+    kernel = np.ones((side, side), np.uint8)
+    core = cv2.erode((diff <= _NEAR_LEVELS).astype(np.uint8), kernel,
+                     borderType=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
+    if not core.any():
+        return 0.0, 0.0
+    grey = cv2.cvtColor(smooth, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    means = cv2.blur(grey, (side, side))
+    values = means[core]
+    lo, hi = np.percentile(values, (5.0, 95.0))
+    grain = float(np.abs(grey[core] - values).mean())
+    return float(hi - lo), grain
+
+
+def _palette(diff: np.ndarray, counts: np.ndarray) -> tuple[float, int]:
     """Share of pixels between the background and the ink, and the number of dominant
     colours.
 
@@ -101,16 +170,8 @@ def _palette(smooth: np.ndarray) -> tuple[float, int]:
     and surface texture leave, and what a drawing's sharp strokes (a few blended
     pixels along each) hardly have.
     """
-    import cv2
-
-    q = (smooth >> 4).astype(np.int32)
-    key = ((q[..., 0] << 8) | (q[..., 1] << 4) | q[..., 2]).ravel()
-    counts = np.bincount(key, minlength=4096)
-    background = smooth.reshape(-1, 3)[key == int(np.argmax(counts))]
-    centre = np.round(background.mean(axis=0)).astype(np.uint8)
-    diff = cv2.absdiff(smooth, np.full_like(smooth, centre)).max(axis=2)
     between = (diff > _NEAR_LEVELS) & (diff <= _INK_LEVELS)
-    return float(between.mean()), int((counts >= _DOMINANT_SHARE * key.size).sum())
+    return float(between.mean()), int((counts >= _DOMINANT_SHARE * diff.size).sum())
 
 
 def _patchwork(smooth: np.ndarray) -> tuple[float, int, int]:
@@ -158,7 +219,9 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
     -------
     StyleEstimate
         ``style`` is ``"drawing"`` when nearly every pixel is background or ink (at
-        most :data:`DRAWING_MAX_OFF_PALETTE` in between); otherwise ``"textured"``
+        most :data:`DRAWING_MAX_OFF_PALETTE` in between) and the background is flat
+        (its patch means spread less than :data:`RENDER_MIN_SPREAD`, or less than
+        :data:`SPREAD_NOISE_RATIO` times its grain); otherwise ``"textured"``
         when some blob packs at least :data:`TEXTURED_MIN_PATCHES` saturated patches
         of at least :data:`TEXTURED_MIN_HUES` hues, else ``"render"``.
     """
@@ -166,12 +229,17 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
 
     rgb = _as_rgb(pixels)
     smooth = cv2.medianBlur(rgb, 5)
-    off, n_colours = _palette(smooth)
+    diff, counts = _background_centre(smooth)
+    off, n_colours = _palette(diff, counts)
     saturation, patches, hues = _patchwork(smooth)
+    spread, grain = 0.0, 0.0
     if off <= DRAWING_MAX_OFF_PALETTE:
+        spread, grain = background_spread(smooth, diff)
+    lit = spread >= max(RENDER_MIN_SPREAD, SPREAD_NOISE_RATIO * grain)
+    if off <= DRAWING_MAX_OFF_PALETTE and not lit:
         style = "drawing"
     elif patches >= TEXTURED_MIN_PATCHES and hues >= TEXTURED_MIN_HUES:
         style = "textured"
     else:
         style = "render"
-    return StyleEstimate(style, off, n_colours, saturation, patches, hues)
+    return StyleEstimate(style, off, n_colours, saturation, patches, hues, spread, grain)
