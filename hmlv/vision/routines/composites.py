@@ -25,6 +25,7 @@ from hmlv.vision.geometry import (
     TrainBodyFront,
     TriangleTwoSides,
 )
+from hmlv.vision.routines.composites_vec import translations
 from hmlv.vision.routines.pairwise import split_wheel
 from hmlv.vision.routines.tolerances import Tolerances
 
@@ -277,22 +278,20 @@ def is_translated(squarecorners: SquareCorners | SquareFace, ls: LStruct, tol: T
     For some corner ``k`` of the square (and either orientation), the L's points
     ``(e1, v, e2)`` minus the corners ``(p[k-1], p[k], p[k+1])`` give three shifts; their
     mean ``t`` must fit each within ``r = meet_px + meet_rel * mean side`` and have
-    ``translate_min_rel * side <= |t| <= translate_max_rel * side``.
+    ``translate_min_rel * side <= |t| <= translate_max_rel * side``.  A box seen with
+    two faces shows one depth edge only: the L may also be ``p[k-1]`` and ``p[k]``
+    moved by ``t`` with its other end on ``p[k]`` itself (within ``r``; the back edge
+    and that depth edge), both moved points at least ``translate_min_rel * side``
+    outside the square; see :func:`~.composites_vec.translations`.
     """
     p = squarecorners.points()
     side = float(squarecorners.sides().mean())
-    lpts = ls.points()
     r = tol.meet_px + tol.meet_rel * side
-    for k in range(4):
-        for step in (1, -1):
-            q = np.array([p[(k - step) % 4], p[k], p[(k + step) % 4]])
-            shifts = lpts - q
-            t = shifts.mean(axis=0)
-            if np.linalg.norm(shifts - t, axis=1).max() > r:
-                continue
-            size = float(np.linalg.norm(t))
-            if tol.translate_min_rel * side <= size <= tol.translate_max_rel * side:
-                return True
+    least = tol.translate_min_rel * side
+    for _, _, dev, t, beyond in translations(p, ls.points()):
+        size = float(np.linalg.norm(t))
+        if dev <= r and least <= size <= tol.translate_max_rel * side and beyond >= least:
+            return True
     return False
 
 

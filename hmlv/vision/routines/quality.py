@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from hmlv.errors import ConfigError, did_you_mean
+from hmlv.vision.routines.composites_vec import translations
 from hmlv.vision.routines.tolerances import Tolerances
 
 __all__ = ["Quality", "QUALITIES", "get_quality", "junction_score", "edge_support",
@@ -148,39 +149,47 @@ def corner_pair_quality(args: list[np.ndarray], lines: np.ndarray, tol: Toleranc
                                                                              tol.meet_px)
 
 
-def _match_l(sq: np.ndarray, lp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For each square ``[n, 4, 2]`` and L ``[n, 3, 2]``: the square's corner indices
-    ``(k - s, k, k + s, k + 2)`` whose first three shifts to the L's points agree best
-    (the matching of ``isTranslated``), ``[n, 4]``, and that mean shift ``[n, 2]``."""
+def _match_l(sq: np.ndarray, lp: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For each square ``[n, 4, 2]`` and L ``[n, 3, 2]``: the reading of
+    :func:`~hmlv.vision.routines.composites_vec.translations` that fits best (the
+    matching of ``isTranslated``).
+
+    Returns the square's corner indices ``(k - s, k, k + s, k + 2)`` ``[n, 4]``, the
+    mean shift ``[n, 2]``, whether the reading is a two-face one ``[n]``, and the L's
+    points in reading order ``[n, 3, 2]`` (three-face: ``(e1, v, e2)`` as matched to
+    ``p[k-s], p[k], p[k+s]``; two-face: moved end, vertex, the end on ``p[k]``).
+    """
     n = len(sq)
     best = np.full(n, np.inf)
     index = np.zeros((n, 4), dtype=np.int64)
     shift = np.zeros((n, 2))
-    for k in range(4):
-        for step in (1, -1):
-            idx = [(k - step) % 4, k, (k + step) % 4, (k + 2) % 4]
-            shifts = lp - sq[:, idx[:3], :]
-            t = shifts.mean(axis=1)
-            dev = np.linalg.norm(shifts - t[:, None, :], axis=2).max(axis=1)
-            better = dev < best
-            best[better] = dev[better]
-            index[better] = idx
-            shift[better] = t[better]
-    return index, shift
+    two = np.zeros(n, dtype=bool)
+    order = np.tile(np.arange(3), (n, 1))
+    for idx, ends, dev, t, _ in translations(sq, lp):
+        better = dev < best
+        best[better] = dev[better]
+        index[better] = idx
+        shift[better] = t[better]
+        two[better] = ends is not None
+        order[better] = ends if ends is not None else (0, 1, 2)
+    return index, shift, two, np.take_along_axis(lp, order[:, :, None], axis=1)
 
 
 def box_edges(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
-    """The nine visible edges ``[n, 9, 4]`` of a box read as a square plus its translated L.
+    """The nine edges ``[n, 9, 4]`` of a box read as a square plus its translated L.
 
     ``squares`` holds four ordered corners per row (``[n, 8]``), ``ls`` the L's
-    ``(e1, v, e2)`` (``[n, 6]``).  The L is matched to the three adjacent square corners
-    ``(p[k-s], p[k], p[k+s])`` whose shifts to ``(e1, v, e2)`` agree best (the matching of
-    ``isTranslated``); the edges are the square's four sides, the L's two arms and the
-    three edges from those corners to the L's points: the nine edges of a box seen with
-    three faces, whose seven corners these are.
+    ``(e1, v, e2)`` (``[n, 6]``).  The L is matched to the square's corners as
+    ``isTranslated`` does (:func:`_match_l`); the edges are the square's four sides,
+    the L's two arms and the three edges from the matched corners ``p[k-s], p[k],
+    p[k+s]`` to the L's points: the nine edges of a box seen with three faces, whose
+    seven corners these are.  In a two-face reading the depth edge at ``p[k]`` is the
+    L's second arm and the one at ``p[k+s]`` is hidden (:func:`_edge_weights`).
     """
     sq, lp = _as_reading(squares, ls)
-    return _box_edges(sq, lp, _match_l(sq, lp)[0])
+    index, shift, two, lq = _match_l(sq, lp)
+    return _box_edges(sq, lq, index, shift, two)
 
 
 def _as_reading(squares: np.ndarray, ls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -189,22 +198,37 @@ def _as_reading(squares: np.ndarray, ls: np.ndarray) -> tuple[np.ndarray, np.nda
             np.asarray(ls, dtype=np.float64).reshape(-1, 3, 2))
 
 
-def _box_edges(sq: np.ndarray, lp: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """:func:`box_edges` for a matching ``index`` of :func:`_match_l`."""
+def _box_edges(sq: np.ndarray, lq: np.ndarray, index: np.ndarray, shift: np.ndarray,
+               two: np.ndarray) -> np.ndarray:
+    """:func:`box_edges` for a matching of :func:`_match_l` (``lq`` in reading order);
+    a two-face reading's depth edges run from the corners to the corners moved by
+    the shift."""
     corners = np.take_along_axis(sq, index[:, :3, None], axis=1)
     sides = np.concatenate([sq, np.roll(sq, -1, axis=1)], axis=2)            # [n, 4, 4]
-    arms = np.concatenate([lp[:, [0, 1]], lp[:, [1, 2]]], axis=2)           # [n, 2, 4]
-    depth = np.concatenate([corners, lp], axis=2)                           # [n, 3, 4]
+    arms = np.concatenate([lq[:, [0, 1]], lq[:, [1, 2]]], axis=2)           # [n, 2, 4]
+    ends = np.where(two[:, None, None], corners + shift[:, None, :], lq)
+    depth = np.concatenate([corners, ends], axis=2)                         # [n, 3, 4]
     return np.concatenate([sides, arms, depth], axis=1)
 
 
+def _edge_weights(two: np.ndarray) -> np.ndarray:
+    """``[n, 9]`` weights of :func:`box_edges`: all nine count in a three-face reading;
+    in a two-face one the depth edge at ``p[k]`` (the L's arm again) and the hidden one
+    at ``p[k+s]`` do not."""
+    w = np.ones((len(two), 9))
+    w[two, 7:] = 0.0
+    return w
+
+
 def hidden_corner_depth(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
-    """How far the box's eighth corner lies inside the hull of its seven visible ones.
+    """How far the box's hidden corner lies inside the hull of its visible ones.
 
     The eighth corner of a box read as a square plus its translated L is the fourth
     square corner ``p[k+2]`` moved by the L's shift.  Seen with three faces, it is hidden
     behind them, inside the convex hull of the seven corners (positive distance); a
-    square and an L that do not make one box put it outside (negative).
+    square and an L that do not make one box put it outside (negative).  In a two-face
+    reading the hidden corner is ``p[k+s]`` moved (the third face is out of sight, so
+    its far corner must lie inside the six visible ones).
 
     Examples
     --------
@@ -215,16 +239,17 @@ def hidden_corner_depth(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
     [4.0, -5.7]
     """
     sq, lp = _as_reading(squares, ls)
-    return _hidden_depth(sq, lp, *_match_l(sq, lp))
+    index, shift, two, lq = _match_l(sq, lp)
+    return _hidden_depth(sq, lq, index, shift, two)
 
 
-def _hidden_depth(sq: np.ndarray, lp: np.ndarray, index: np.ndarray, shift: np.ndarray
-                  ) -> np.ndarray:
-    """:func:`hidden_corner_depth` for a matching ``(index, shift)`` of :func:`_match_l`."""
-    hidden = sq[np.arange(len(sq)), index[:, 3]] + shift
+def _hidden_depth(sq: np.ndarray, lq: np.ndarray, index: np.ndarray, shift: np.ndarray,
+                  two: np.ndarray) -> np.ndarray:
+    """:func:`hidden_corner_depth` for a matching of :func:`_match_l`."""
+    hidden = sq[np.arange(len(sq)), np.where(two, index[:, 2], index[:, 3])] + shift
     out = np.zeros(len(sq))
     for i in range(len(sq)):
-        hull = cv2.convexHull(np.vstack([sq[i], lp[i]]).astype(np.float32))
+        hull = cv2.convexHull(np.vstack([sq[i], lq[i]]).astype(np.float32))
         out[i] = cv2.pointPolygonTest(hull, (float(hidden[i, 0]), float(hidden[i, 1])), True)
     return out
 
@@ -251,16 +276,17 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
     n = len(sq)
     if not n:
         return np.zeros(0)
-    index, shift = _match_l(sq, lp)
-    support = edge_support(_box_edges(sq, lp, index).reshape(-1, 4), lines, tol.support_px,
-                           tol.support_deg).reshape(n, 9)
+    index, shift, two, lq = _match_l(sq, lp)
+    support = edge_support(_box_edges(sq, lq, index, shift, two).reshape(-1, 4), lines,
+                           tol.support_px, tol.support_deg).reshape(n, 9)
+    weights = _edge_weights(two)
     side = np.linalg.norm(np.roll(sq, -1, axis=1) - sq, axis=2).mean(axis=1)
-    consistent = ((_hidden_depth(sq, lp, index, shift) >= -tol.meet_px)
+    consistent = ((_hidden_depth(sq, lq, index, shift, two) >= -tol.meet_px)
                   & (face_side_ratio(args[0]) >= tol.box_face_ratio_min)
                   & (face_angle_deviation(args[0]) <= tol.box_face_angle_deg)
                   & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side)
                   & (box_aspect(args[0], args[1]) <= tol.box_aspect_max))
-    return support.mean(axis=1) * consistent
+    return (support * weights).sum(axis=1) / weights.sum(axis=1) * consistent
 
 
 def box_aspect(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
