@@ -41,7 +41,7 @@ from hmlv.vision.io import as_grey
 from hmlv.vision.operators.circle_refine import refine_circles, supported_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
-from hmlv.vision.operators.colour_edges import canny_lab, drop_short_chains
+from hmlv.vision.operators.colour_edges import canny_lab, drop_short_chains, flat_steps
 from hmlv.vision.operators.corners import (
     add_junctions,
     eigen_corners,
@@ -148,6 +148,11 @@ GAP_STROKES, GAP_REL = 4.0, 0.5
 CLEAN_MAX_SIGMA = 1.0
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
+#: scenes: faint steps between two flat faces (two evenly lit faces of one box):
+#: least step (Sobel of the smoothed colour image), largest mean gradient on both
+#: sides relative to the step's, distance (pixels) of those sides from it
+#: (:func:`~hmlv.vision.operators.colour_edges.flat_steps`)
+FLAT_STEP, FLAT_RATIO, FLAT_LEVEL, FLAT_REACH_PX = 3.0, 0.5, 2.5, 6.0
 #: scenes: joined sides: largest end gap and distance from the other's line (pixels)
 JOIN_GAP_PX, JOIN_DISTANCE_PX = 3.0, 3.0
 #: Hough circles: accumulator resolution, least centre distance, Canny threshold,
@@ -492,7 +497,8 @@ def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives
     """Stage 5 for rendered and photographed scenes: exact curves, polygon sides.
 
     Curves standing alone are fitted and erased first; segments are the straight
-    sides of Douglas-Peucker polygons of the thin edge chains (they end at corners),
+    sides of Douglas-Peucker polygons of the thin edge chains (they end at corners;
+    with the faint steps between flat faces added, :data:`FLAT_STEP`),
     merged, with sides contained in others dropped and (``line_merge.join_angle_deg``)
     sides continuing each other joined; chords of curves are dropped and the curves
     joined to lines fitted.
@@ -505,8 +511,15 @@ def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives
         band = erase_sectors(band, sectors, thickness=erase)
         closed = erase_sectors(closed, sectors, thickness=erase)
     lm = p.line_merge
+    thin = np.where(band > 0, maps.edges, 0).astype(np.uint8)
+    if maps.colour is not None:
+        # the edge between two evenly lit faces is too faint for Canny's thresholds
+        steps = flat_steps(maps.colour, min_step=FLAT_STEP, flat_ratio=FLAT_RATIO,
+                           flat_level=FLAT_LEVEL, reach_px=FLAT_REACH_PX * zoom)
+        steps = drop_short_chains(steps, round(p.hough_lines.min_length * zoom))
+        thin = np.maximum(thin, steps)
     raw = polygon_segments(
-        np.where(band > 0, maps.edges, 0).astype(np.uint8), epsilon_px=POLY_EPSILON_PX * zoom,
+        thin, epsilon_px=POLY_EPSILON_PX * zoom,
         min_length=p.hough_lines.min_length * zoom, max_rms_px=POLY_RMS_PX * zoom,
         max_sagitta_px=POLY_SAGITTA_PX * zoom,
     )

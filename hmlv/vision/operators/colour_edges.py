@@ -9,6 +9,11 @@ their neutral value 128, and OpenCV's multi-channel Canny takes at each pixel th
 gradient of the channel where it is largest.  With the lightness weakened as well
 (``lightness_gain`` < 1) cast shadows and shading barely give edges while object
 outlines do: the texture regions of the ``real`` preset are delimited that way.
+
+:func:`flat_steps` finds the faint edges between two flat regions (two evenly lit
+faces of one box differ by a few grey levels): steps too weak for the image's Canny
+thresholds, kept only where the image is flat on both sides of them, which a table's
+texture or an object's shading never is.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains"]
+__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains", "flat_steps"]
 
 
 def lab_chroma_image(
@@ -110,3 +115,104 @@ def drop_short_chains(edges: np.ndarray, min_pixels: int) -> np.ndarray:
     keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
     keep[0] = False
     return np.where(keep[labels], edges, 0).astype(edges.dtype)
+
+
+#: high hysteresis threshold of :func:`flat_steps`, relative to its ``min_step``
+STEP_HIGH = 1.25
+
+
+def flat_steps(
+    smooth: np.ndarray,
+    *,
+    min_step: float,
+    flat_ratio: float,
+    flat_level: float,
+    reach_px: float,
+) -> np.ndarray:
+    """Edges of weak steps between two flat regions of a smoothed image.
+
+    Canny on the image smoothed once more in floating point (Sobel of the channel
+    with the largest gradient, L2 norm, so a diagonal step is no stronger than a
+    straight one) with hysteresis thresholds ``min_step`` and :data:`STEP_HIGH` times
+    it.  An edge pixel stays when on both sides, ``reach_px`` away along its gradient,
+    the image is flat, absolutely and *relative to the step*: the mean gradient
+    magnitude over 5 x 5 pixels there is at most ``flat_level`` and at most
+    ``flat_ratio`` times the pixel's own.  Within the flat
+    faces of a rendered object the gradient is nearly zero, so a step of a few grey
+    levels to the next face stands out; on a textured table or a shaded (curved)
+    surface the gradient beside an edge pixel is as large as its own.
+
+    Parameters
+    ----------
+    smooth : ndarray
+        ``uint8[h, w, 3]`` (or ``[h, w]``) smoothed image.
+    min_step : float
+        Low hysteresis threshold, Sobel units (about 1.5 per grey level of a step
+        smoothed as the scene pipeline smooths; a rendered shading's one-level
+        quantisation bands stay below 3).
+    flat_ratio : float
+        Largest mean gradient beside an edge pixel, relative to its own gradient.
+    flat_level : float
+        Largest mean gradient beside an edge pixel (Sobel units).
+    reach_px : float
+        Distance of the two flat samples from the edge pixel.
+
+    Returns
+    -------
+    ndarray
+        ``uint8[h, w]`` with 255 on the kept edge pixels.
+
+    Examples
+    --------
+    >>> img = np.full((40, 60), 100, np.uint8)
+    >>> img[:, 30:] = 103                         # two flat faces, 3 levels apart
+    >>> e = flat_steps(cv2.GaussianBlur(img, (9, 9), 0), min_step=3.0, flat_ratio=0.5,
+    ...                flat_level=2.5, reach_px=6.0)
+    >>> sorted(set(np.nonzero(e)[1].tolist()))
+    [29]
+    >>> one = cv2.GaussianBlur(np.where(img > 100, 101, 100).astype(np.uint8), (9, 9), 0)
+    >>> int(flat_steps(one, min_step=3.0, flat_ratio=0.5, flat_level=2.5, reach_px=6.0).sum())
+    0
+    >>> rng = np.random.default_rng(0)            # a textured table: no flat side
+    >>> tex = cv2.GaussianBlur(rng.integers(60, 140, (40, 60)).astype(np.uint8), (9, 9), 0)
+    >>> int(flat_steps(tex, min_step=3.0, flat_ratio=0.5, flat_level=2.5, reach_px=6.0).sum())
+    0
+    """
+    # a smoothed uint8 step is a staircase of equal differences, whose gradient is a
+    # plateau that non-maximum suppression drops: smooth again in floating point
+    src = cv2.GaussianBlur(np.asarray(smooth, dtype=np.float32), (5, 5), 0)
+    gx, gy, mag = None, None, None
+    for plane in cv2.split(src):
+        px = cv2.Sobel(plane, cv2.CV_32F, 1, 0)
+        py = cv2.Sobel(plane, cv2.CV_32F, 0, 1)
+        pm = cv2.magnitude(px, py)
+        if mag is None:
+            gx, gy, mag = px, py, pm
+        else:
+            more = pm > mag
+            gx, gy, mag = np.where(more, px, gx), np.where(more, py, gy), np.maximum(pm, mag)
+    scale = 16.0            # Canny on integer gradients: keep a sixteenth of a level
+    dx = np.clip(np.rint(gx * scale), -32767, 32767).astype(np.int16)
+    dy = np.clip(np.rint(gy * scale), -32767, 32767).astype(np.int16)
+    edges = cv2.Canny(dx, dy, threshold1=float(min_step) * scale,
+                      threshold2=STEP_HIGH * float(min_step) * scale, L2gradient=True)
+    ys, xs = np.nonzero(edges)
+    if not len(ys):
+        return edges
+    # the mean gradient over 5 x 5 pixels (one pixel of a texture can be flat)
+    level = cv2.blur(mag, (5, 5))
+    h, w = level.shape
+    own = mag[ys, xs]
+    ux, uy = gx[ys, xs] / np.maximum(own, 1e-6), gy[ys, xs] / np.maximum(own, 1e-6)
+    keep = np.ones(len(ys), dtype=bool)
+    for sign in (1.0, -1.0):
+        sx = np.rint(xs + sign * reach_px * ux).astype(np.int64)
+        sy = np.rint(ys + sign * reach_px * uy).astype(np.int64)
+        inside = (sx >= 0) & (sx < w) & (sy >= 0) & (sy < h)
+        ok = np.zeros(len(ys), dtype=bool)
+        side = level[sy[inside], sx[inside]]
+        ok[inside] = (side <= flat_ratio * own[inside]) & (side <= flat_level)
+        keep &= ok
+    out = np.zeros_like(edges)
+    out[ys[keep], xs[keep]] = 255
+    return out
