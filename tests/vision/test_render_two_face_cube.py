@@ -64,7 +64,7 @@ def _rows(ls: LStruct) -> tuple[np.ndarray, np.ndarray]:
     return FRONT.reshape(1, 8), np.asarray(ls.points()).reshape(1, 6)
 
 
-def test_box_quality_of_a_two_face_reading_counts_its_seven_edges():
+def test_box_quality_of_a_two_face_reading_counts_its_seven_edges_of_nine():
     sq, ell = _rows(_two_face_ell())
     edges = box_edges(sq, ell).reshape(-1, 4)
     # the depth edge at the right top corner is an edge of the reading
@@ -73,9 +73,9 @@ def test_box_quality_of_a_two_face_reading_counts_its_seven_edges():
     drawn = np.vstack([np.concatenate([FRONT[k], FRONT[(k + 1) % 4]]) for k in range(4)]
                       + [np.concatenate([FRONT[0] + DEPTH, FRONT[1] + DEPTH]),
                          np.concatenate([FRONT[0], FRONT[0] + DEPTH]), right])
-    assert box_quality([sq, ell], drawn, TOL)[0] > 0.99
+    assert abs(box_quality([sq, ell], drawn, TOL)[0] - 7 / 9) < 0.01
     # without the right depth edge 6 of the 7 edges are supported
-    assert abs(box_quality([sq, ell], drawn[:-1], TOL)[0] - 6 / 7) < 0.02
+    assert abs(box_quality([sq, ell], drawn[:-1], TOL)[0] - 6 / 9) < 0.02
     # its hidden corner (the left bottom corner moved) lies behind the front face
     assert hidden_corner_depth(sq, ell)[0] > 5
 

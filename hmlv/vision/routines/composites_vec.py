@@ -17,6 +17,9 @@ __all__ = ["k_two_l_square", "k_is_translated", "translations", "outside_distanc
 
 #: the L's ``(moved end, vertex, kept end)`` point indices of the two two-face readings
 TWO_FACE_ENDS = ((0, 1, 2), (2, 1, 0))
+#: a two-face reading has less evidence (two moved points, not three): it must fit
+#: within this share of the meeting radius, so its deviation is reported divided by it
+TWO_FACE_FIT = 0.5
 
 
 def _d(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -80,9 +83,10 @@ def translations(sq: np.ndarray, lp: np.ndarray):
       point ``b`` is ``p[k]`` itself: the back edge and the one depth edge a box seen
       with two faces shows (the third face, and the depth edge at ``p[k+step]``,
       hidden); ``deviation`` the largest of the two shifts' distances from ``t`` and
-      of ``b`` from ``p[k]``; ``outside`` how far the two moved points lie outside the
-      square at least (:func:`outside_distance`; the back edge is beyond the face, not
-      one of its own sides), ``inf`` for three-face readings.
+      of ``b`` from ``p[k]``, divided by :data:`TWO_FACE_FIT`; ``outside`` how far
+      the two moved points lie outside the square at least (:func:`outside_distance`;
+      the back edge is beyond the face, not one of its own sides), ``inf`` for
+      three-face readings.
 
     ``index`` is ``[p[k-step], p[k], p[k+step], p[k+2]]``'s corner indices, ``shift``
     ``t`` ``[..., 2]``.
@@ -100,7 +104,8 @@ def translations(sq: np.ndarray, lp: np.ndarray):
                 sv = lp[..., v, :] - q[..., 1, :]
                 t = (sa + sv) / 2
                 dev = np.maximum(np.linalg.norm(sa - t, axis=-1),
-                                 np.linalg.norm(lp[..., b, :] - q[..., 1, :], axis=-1))
+                                 np.linalg.norm(lp[..., b, :] - q[..., 1, :], axis=-1)
+                                 ) / TWO_FACE_FIT
                 out = np.minimum(outside_distance(sq, lp[..., a, :]),
                                  outside_distance(sq, lp[..., v, :]))
                 yield index, (a, v, b), dev, t, out

@@ -268,6 +268,10 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
     reading), or the box of its seven corners is more than ``box_aspect_max`` times as
     wide as high or as high as wide (:func:`box_aspect`; no view of a cube is).
 
+    A two-face reading (:func:`~hmlv.vision.routines.composites_vec.translations`) is
+    graded on its seven edges, the two hidden ones counting as unsupported (at most
+    7/9): it has less evidence than a reading of three faces.
+
     A real cube shows most of its nine outline and face edges as segments; a reading
     that combines a square and an L of two different objects, or of one object and the
     table, has its depth edges (square corner to L point) where no segment is.
@@ -286,7 +290,9 @@ def box_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> n
                   & (face_angle_deviation(args[0]) <= tol.box_face_angle_deg)
                   & (np.linalg.norm(shift, axis=1) >= tol.translate_min_rel * side)
                   & (box_aspect(args[0], args[1]) <= tol.box_aspect_max))
-    return (support * weights).sum(axis=1) / weights.sum(axis=1) * consistent
+    # a two-face reading shows seven of the nine edges: the two out of sight count as
+    # unsupported, so a reading with all its edges seen ranks first
+    return (support * weights).sum(axis=1) / 9.0 * consistent
 
 
 def box_aspect(squares: np.ndarray, ls: np.ndarray) -> np.ndarray:
