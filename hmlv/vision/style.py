@@ -20,6 +20,11 @@
 * **shades** -- a lit solid shows one surface colour at several brightnesses (the
   faces of a cube, the shading of a sphere), where a drawing's fill is flat; this
   tells a single flat-faced cube on a plain table from a drawing.
+* **background spread** -- a drawing's sheet is flat: averaged over patches away
+  from the ink it keeps one level (noise averages out), while a rendered or
+  photographed table is lit unevenly or textured, so its patch means spread over
+  many levels.  Asked only of pictures with solid objects (a photographed outline
+  drawing under uneven light has none, and stays a drawing).
 * **patchwork** -- a textured object such as a Rubik's-style cube is many small
   patches of strongly saturated, different hues packed together (stickers
   between dark grid lines); a plain object is one patch of one hue.  Saturated
@@ -38,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["StyleEstimate", "estimate_style", "STYLES"]
+__all__ = ["StyleEstimate", "estimate_style", "background_spread", "STYLES"]
 
 #: the styles :func:`estimate_style` tells apart
 STYLES = ("drawing", "render", "textured")
@@ -74,6 +79,14 @@ _SATURATED = 190
 #: fewest patches and hues in one blob of a textured object
 TEXTURED_MIN_PATCHES = 4
 TEXTURED_MIN_HUES = 2
+#: a picture with solid objects whose background patch means spread (95th less 5th
+#: percentile, grey levels) by at least this much, and by :data:`SPREAD_NOISE_RATIO`
+#: times the background's mean deviation from its patch means, is lit or textured
+#: like a scene, not a flat sheet
+RENDER_MIN_SPREAD = 6.0
+SPREAD_NOISE_RATIO = 4.0
+#: patches of this share of the shorter image side (at least 5 px)
+_PATCH_REL = 1.0 / 32.0
 
 
 @dataclass(frozen=True)
@@ -101,6 +114,11 @@ class StyleEstimate:
         Largest number of separate saturated patches packed in one blob.
     hues : int
         Number of hues (30-degree bins) among that blob's patches.
+    spread : float
+        Spread of the background's patch means (grey levels, see
+        :func:`background_spread`; measured only where the other measures say drawing).
+    grain : float
+        Mean deviation of background pixels from their patch mean (noise, fine texture).
     """
 
     style: str
@@ -112,6 +130,8 @@ class StyleEstimate:
     saturation: float
     patches: int
     hues: int
+    spread: float = 0.0
+    grain: float = 0.0
 
 
 def _as_rgb(pixels: np.ndarray) -> np.ndarray:
@@ -139,6 +159,8 @@ class _Palette(NamedTuple):
     n_colours: int    # dominant colours
     flat_fill: float  # share of the solid in-between pixels in a dominant colour
     shades: int       # 16-level value bins between the extreme shades of one hue
+    objects: float    # share of the picture inside solid objects (strokes eroded away)
+    diff: np.ndarray  # each pixel's largest channel difference from the background
 
 
 def _palette(smooth: np.ndarray) -> _Palette:
@@ -171,13 +193,15 @@ def _palette(smooth: np.ndarray) -> _Palette:
     n_solid = cv2.countNonZero(solid)
     dominant = counts >= _DOMINANT_SHARE * diff.size
     flat = float(dominant[key[solid > 0]].mean()) if n_solid else 0.0
+    shades, objects = _shades(smooth, diff)
     return _Palette(cv2.countNonZero(between) / diff.size, n_solid / diff.size,
-                    int(dominant.sum()), flat, _shades(smooth, diff))
+                    int(dominant.sum()), flat, shades, objects, diff)
 
 
-def _shades(smooth: np.ndarray, diff: np.ndarray) -> int:
+def _shades(smooth: np.ndarray, diff: np.ndarray) -> tuple[int, float]:
     """How far apart (in 16-level bins of HSV value) the two most distant common shades
-    of the commonest hue lie inside the solid objects.
+    of the commonest hue lie inside the solid objects, and the share of the picture
+    inside solid objects.
 
     Inside the objects (off the background, eroded by 7x7 so that strokes vanish),
     the saturated pixels of the commonest hue are binned by brightness; the bins
@@ -189,17 +213,56 @@ def _shades(smooth: np.ndarray, diff: np.ndarray) -> int:
 
     inside = cv2.erode((diff > _NEAR_LEVELS).astype(np.uint8), np.ones((7, 7), np.uint8))
     least = _SHADE_MIN_AREA * diff.size
-    if cv2.countNonZero(inside) < least:
-        return 0
+    n_inside = cv2.countNonZero(inside)
+    if n_inside < least:
+        return 0, n_inside / diff.size
     hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)[inside > 0]
     coloured = hsv[(hsv[:, 1] >= _SHADE_MIN_SATURATION) & (hsv[:, 2] >= _SHADE_MIN_VALUE)]
     if len(coloured) < least:
-        return 0
+        return 0, n_inside / diff.size
     hue = (coloured[:, 0].astype(np.int64) * 12) // 180
     value = coloured[hue == np.bincount(hue, minlength=12).argmax(), 2]
     shares = np.bincount(value >> 4, minlength=16) / len(value)
     common = np.flatnonzero(shares >= _SHADE_SHARE)
-    return int(common.max() - common.min()) if len(common) else 0
+    return (int(common.max() - common.min()) if len(common) else 0), n_inside / diff.size
+
+
+def background_spread(smooth: np.ndarray, diff: np.ndarray) -> tuple[float, float]:
+    """Spread of the background's patch means and its grain, in grey levels.
+
+    Background pixels are those within ``_NEAR_LEVELS`` of the background colour
+    (``diff``, :func:`_background_centre`); only pixels whose whole patch (a square of
+    :data:`_PATCH_REL` of the shorter side) is background count, so no ink enters a
+    mean.  ``spread`` is the 95th less the 5th percentile of the patch means of the
+    grey image; ``grain`` the mean absolute deviation of those pixels from their
+    patch mean (noise or fine texture, which the spread must exceed).
+
+    Examples
+    --------
+    >>> flat = np.full((96, 128, 3), 200, np.uint8)
+    >>> d = np.zeros((96, 128), np.uint8)
+    >>> background_spread(flat, d)
+    (0.0, 0.0)
+    >>> ramp = np.repeat(np.linspace(150, 200, 128).astype(np.uint8)[None, :, None], 96, 0)
+    >>> spread, grain = background_spread(np.repeat(ramp, 3, axis=2), d)
+    >>> bool(spread > 30 and grain < 1)
+    True
+    """
+    import cv2
+
+    side = max(5, round(min(smooth.shape[:2]) * _PATCH_REL)) | 1
+    kernel = np.ones((side, side), np.uint8)
+    core = cv2.erode((diff <= _NEAR_LEVELS).astype(np.uint8), kernel,
+                     borderType=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
+    if not core.any():
+        return 0.0, 0.0
+    grey = cv2.cvtColor(smooth, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    means = cv2.blur(grey, (side, side))
+    values = means[core]
+    lo, hi = np.percentile(values, (5.0, 95.0))
+    grain = float(np.abs(grey[core] - values).mean())
+    return float(hi - lo), grain
+
 
 
 def _patchwork(smooth: np.ndarray) -> tuple[float, int, int]:
@@ -251,8 +314,10 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
         :data:`DRAWING_MAX_THICK` inside solid in-between regions), or when at most
         :data:`DRAWING_MAX_COLOURS` colours cover it and its solid in-between
         regions are flat fills of them (at least :data:`DRAWING_MIN_FLAT_FILL`), and
-        no solid object shows one hue in shades :data:`SCENE_MIN_SHADES` bins apart;
-        otherwise ``"textured"``
+        no solid object shows one hue in shades :data:`SCENE_MIN_SHADES` bins apart,
+        and, when it holds solid objects, its background is flat (its patch means
+        spread less than :data:`RENDER_MIN_SPREAD`, or less than
+        :data:`SPREAD_NOISE_RATIO` times its grain); otherwise ``"textured"``
         when some blob packs at least :data:`TEXTURED_MIN_PATCHES` saturated patches
         of at least :data:`TEXTURED_MIN_HUES` hues, else ``"render"``.
     """
@@ -260,15 +325,20 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
 
     rgb = _as_rgb(pixels)
     smooth = cv2.medianBlur(rgb, 5)
-    off, thick, n_colours, flat_fill, shades = _palette(smooth)
+    off, thick, n_colours, flat_fill, shades, objects, diff = _palette(smooth)
     saturation, patches, hues = _patchwork(smooth)
     sharp = off <= DRAWING_MAX_OFF_PALETTE and thick <= DRAWING_MAX_THICK
     filled = n_colours <= DRAWING_MAX_COLOURS and flat_fill >= DRAWING_MIN_FLAT_FILL
-    if (sharp or filled) and shades < SCENE_MIN_SHADES:
+    drawing = (sharp or filled) and shades < SCENE_MIN_SHADES
+    spread, grain = 0.0, 0.0
+    if drawing and objects >= _SHADE_MIN_AREA:
+        spread, grain = background_spread(smooth, diff)
+        drawing = spread < max(RENDER_MIN_SPREAD, SPREAD_NOISE_RATIO * grain)
+    if drawing:
         style = "drawing"
     elif patches >= TEXTURED_MIN_PATCHES and hues >= TEXTURED_MIN_HUES:
         style = "textured"
     else:
         style = "render"
     return StyleEstimate(style, off, thick, flat_fill, shades, n_colours, saturation, patches,
-                         hues)
+                         hues, spread, grain)

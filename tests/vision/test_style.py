@@ -23,7 +23,8 @@ def test_palette_counts_the_pixels_between_background_and_ink(background, ink):
     between = tuple(int(c + (64 if c < 128 else -64)) if i == 1 else c
                     for i, c in enumerate(background))
     img = _blocks(background, ink, between, (0.6, 0.3, 0.1))
-    share, thick, n_colours, flat, _ = _palette(img)
+    measures = _palette(img)
+    share, thick, n_colours = measures.between, measures.solid, measures.n_colours
     assert share == pytest.approx(0.1, abs=1e-9)
     # the 20 in-between rows lie along the bottom edge: the two next to the ink are
     # not inside a solid 5x5 in-between neighbourhood
@@ -35,7 +36,8 @@ def test_thin_in_between_rims_are_not_solid():
     img = np.full((200, 300, 3), 240, np.uint8)
     img[40:160:10] = 160          # one-pixel rows 80 levels off the paper
     img[40:160, 100:102] = 170    # and a two-pixel column
-    share, thick, _, _, _ = _palette(img)
+    measures = _palette(img)
+    share, thick = measures.between, measures.solid
     assert share > 0.04
     assert thick == 0.0
 
@@ -98,3 +100,16 @@ def test_a_filled_outline_drawing_has_one_shade():
     drawing = estimate_style(img)
     assert drawing.shades == 0
     assert drawing.style == "drawing"
+
+
+def test_an_outline_drawing_under_uneven_light_stays_a_drawing():
+    import cv2
+
+    # paper lit from one side (30 grey levels of fall-off), thin dark outlines
+    y, x = np.mgrid[0:480, 0:640]
+    paper = (235 - 30 * x / 640).astype(np.uint8)
+    img = np.repeat(paper[..., None], 3, axis=2)
+    cv2.rectangle(img, (100, 100), (260, 260), (25, 25, 25), 2, cv2.LINE_AA)
+    cv2.ellipse(img, (450, 300), (80, 30), 0, 0, 360, (25, 25, 25), 2, cv2.LINE_AA)
+    estimate = estimate_style(img)
+    assert estimate.style == "drawing", estimate
