@@ -131,6 +131,9 @@ MERGE_GAP_REL = 0.25
 #: on clean paper (see :data:`CLEAN_MAX_SIGMA`) by the second (a hand-drawn side's
 #: wobble); under Gaussian noise a curve's chord would pass as well
 MAX_SAGITTA_REL, CLEAN_SAGITTA_REL = 0.02, 0.03
+#: ... and, on clean paper, by this share when the stroke is smooth (nearly all its
+#: centre-line points on one parabola: a hand-drawn side's bend, not a step)
+SMOOTH_SAGITTA_REL = 0.05
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -444,6 +447,7 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
                 "max_sagitta_rel": CLEAN_SAGITTA_REL if clean else MAX_SAGITTA_REL,
+                "smooth_sagitta_rel": SMOOTH_SAGITTA_REL if clean else 0.0,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)

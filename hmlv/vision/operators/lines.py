@@ -177,27 +177,46 @@ def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
 
 #: straight_segments: largest offset of a stroke's own centre-line point from its line
 _INLIER_PX = 1.5
+#: straight_segments: share of a stroke's points near its first parabola fit for the
+#: larger bow ``smooth_sagitta_rel`` to be allowed
+_SMOOTH_SHARE = 0.9
+#: straight_segments: a bent stroke whose parabola goes on this share of its length past
+#: an end is an arc
+_GOES_ON_REL = 0.25
+#: ... when points near it (within 1.5 px plus this many px per px past the end) cover
+#: this share of that stretch
+_GOES_ON_SLOPE, _GOES_ON_COVER = 0.4, 0.6
 
 
-def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float):
+def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float,
+                  max_bow: float | None = None):
     """The points ``(t / length - 0.5, offset)`` of a straight stroke, or ``None``: the
     points cover ``min_support`` of the length (3 px bins) and the parabola fitted to
     them (refitted once without points off it by more than 1.5 px) bows by at most
-    ``max_sagitta``."""
+    ``max_sagitta``, or by at most ``max_bow`` when at least :data:`_SMOOTH_SHARE` of
+    the points lie within 1.5 px of the first fit (one smooth stroke bowing a little,
+    not two offset strokes that a parabola bridges).  Returns the points and, when
+    only that larger bow lets them pass, the parabola's coefficients (else ``None``)."""
     covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
     if covered < min_support * length:
         return None
     tn = t / length - 0.5
-    for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
+    smooth = True
+    for k in range(2):  # fit, then refit without stray points (other strokes at junctions)
         c2, c1, c0 = _polyfit(tn, off, 2)
         res = off - ((c2 * tn + c1) * tn + c0)
         good = np.abs(res) <= _INLIER_PX
+        if k == 0:
+            smooth = good.mean() >= _SMOOTH_SHARE
         if good.sum() < 5 or good.all():
             break
         tn, off = tn[good], off[good]
-    if abs(c2) / 4.0 > max_sagitta:
-        return None
-    return tn, off
+    bow = abs(c2) / 4.0
+    if bow <= max_sagitta:
+        return tn, off, None
+    if smooth and max_bow is not None and bow <= max_bow:
+        return tn, off, (c2, c1, c0)
+    return None
 
 
 def straight_segments(
@@ -209,6 +228,7 @@ def straight_segments(
     min_support: float = 0.5,
     extend_px: float = 1.2,
     max_sagitta_rel: float = 0.0,
+    smooth_sagitta_rel: float = 0.0,
 ) -> np.ndarray:
     """Keep the segments whose supporting centre-line points lie on a straight line,
     refitted to those points.
@@ -219,7 +239,11 @@ def straight_segments(
     the median offset: the stroke's own points); the segment is kept when the
     parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
     (or ``max_sagitta_rel * L``: a hand-drawn stroke bows a little along its length)
-    and the points cover at least ``min_support`` of its length (3 px bins).
+    and the points cover at least ``min_support`` of its length (3 px bins).  A bow up
+    to ``smooth_sagitta_rel * L`` passes too when nine in ten of the points lie within
+    1.5 px of the parabola: one smooth stroke, bent or wobbling as a hand draws it,
+    rather than two parallel strokes offset by a step, which a parabola bridges only
+    with many points off it.
 
     Parameters
     ----------
@@ -264,10 +288,15 @@ def straight_segments(
                 and abs(np.median(others) - np.median(off)) >= 2 * _INLIER_PX):
             t, off = t[own], off[own]
         fit = _straight_fit(t, off, length, min_support,
-                            max(max_sagitta_px, max_sagitta_rel * length))
+                            max(max_sagitta_px, max_sagitta_rel * length),
+                            smooth_sagitta_rel * length)
         if fit is None:
             continue
-        tn, off = fit
+        tn, off, bent = fit
+        if bent is not None and not _bent_side(rel @ u, rel @ np.array([-u[1], u[0]]),
+                                               length, strip_px,
+                                               smooth_sagitta_rel * length, bent):
+            continue
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
         k1, k0 = _polyfit(tn, off, 1)
@@ -276,6 +305,52 @@ def straight_segments(
         p2 = np.array([x2, y2]) + n * (k0 + 0.5 * k1)
         segs[i] = _extend(p1, p2, pts, tol=extend_px, gap=3.0)
     return segs[keep]
+
+
+def _bent_side(t: np.ndarray, off: np.ndarray, length: float, strip_px: float,
+               max_bow: float, parabola) -> bool:
+    """Whether a stroke that passed only with the larger bow is a bent side, not an arc.
+
+    Its points within ``strip_px`` of the segment over its whole extent, ends included
+    (they are left out of the first fit, where other strokes meet), refitted with a
+    parabola (once more without points off it by more than 1.5 px), still bow by at most
+    ``max_bow``: a strip that cuts through a small circle sees only its flat top, and the
+    circle's points near the chord's ends betray the bow.  And the parabola does not go
+    on past either end (:func:`_curve_goes_on`).
+    """
+    sel = (np.abs(off) <= strip_px) & (t >= 0) & (t <= length)
+    tn, o = t[sel] / length - 0.5, off[sel]
+    if len(tn) >= 5:
+        for _ in range(2):
+            c2, c1, c0 = _polyfit(tn, o, 2)
+            good = np.abs(o - ((c2 * tn + c1) * tn + c0)) <= _INLIER_PX
+            if good.sum() < 5 or good.all():
+                break
+            tn, o = tn[good], o[good]
+        if abs(c2) / 4.0 > max_bow:
+            return False
+    return not _curve_goes_on(t, off, length, parabola)
+
+
+def _curve_goes_on(t: np.ndarray, off: np.ndarray, length: float, parabola) -> bool:
+    """Whether a bent stroke's parabola (offset against ``t / length - 0.5``) goes on
+    beyond either end of the segment.
+
+    Past an end, by ``d`` pixels up to :data:`_GOES_ON_REL` times the length, centre-line
+    points within ``1.5 + d * _GOES_ON_SLOPE`` px of the parabola (a circle turns
+    faster than its parabola) must cover :data:`_GOES_ON_COVER` of that stretch (3 px
+    bins).  A bent side of a polygon ends at a corner, where the next side turns away
+    steeply, or runs on a few pixels (an overshoot); an arc keeps bending as before.
+    """
+    c2, c1, c0 = parabola
+    reach = _GOES_ON_REL * length
+    tn = t / length - 0.5
+    miss = np.abs(off - ((c2 * tn + c1) * tn + c0))
+    for d in (t - length, -t):
+        near = (d > 0) & (d <= reach) & (miss <= _INLIER_PX + _GOES_ON_SLOPE * d)
+        if 3 * len(np.unique(np.floor(d[near] / 3.0).astype(int))) >= _GOES_ON_COVER * reach:
+            return True
+    return False
 
 
 def _extend(p1: np.ndarray, p2: np.ndarray, pts: np.ndarray, *, tol: float, gap: float):
