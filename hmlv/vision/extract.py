@@ -143,8 +143,9 @@ CORNER_REACH_PX = 24.0
 #: drawings: a line is cut to its longest run on the drawing (grown by this many
 #: pixels) and dropped when that run is less than this share of its span on it
 BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
-#: drawings: gaps in a broken stroke up to this many stroke widths (and at most
-#: :data:`GAP_REL` of the shorter run beside them) count as drawn in that run
+#: drawings: gaps in a broken stroke up to this many stroke widths, or up to the
+#: merge's ``line_merge.gap_px`` (pieces merged across a gap are one stroke), and at
+#: most :data:`GAP_REL` of the shorter run beside them, count as drawn in that run
 GAP_STROKES, GAP_REL = 4.0, 0.5
 #: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
 #: levels)
@@ -442,7 +443,8 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     # in a filled shape's outline (a region's edge) nor where Gaussian noise can break
     # the band as well as the pen
     clean = estimate.sigma < CLEAN_MAX_SIGMA
-    gap = GAP_STROKES * estimate.stroke_px if clean and not estimate.filled else 0.0
+    gap = (max(GAP_STROKES * estimate.stroke_px, lm.gap_px * zoom)
+           if clean and not estimate.filled else 0.0)
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,

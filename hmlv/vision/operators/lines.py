@@ -196,7 +196,8 @@ def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float,
     ``max_sagitta``, or by at most ``max_bow`` when at least :data:`_SMOOTH_SHARE` of
     the points lie within 1.5 px of the first fit (one smooth stroke bowing a little,
     not two offset strokes that a parabola bridges).  Returns the points and, when
-    only that larger bow lets them pass, the parabola's coefficients (else ``None``)."""
+    only that larger bow lets them pass, the parabola's coefficients (else ``None``),
+    and the bow."""
     covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
     if covered < min_support * length:
         return None
@@ -213,9 +214,9 @@ def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float,
         tn, off = tn[good], off[good]
     bow = abs(c2) / 4.0
     if bow <= max_sagitta:
-        return tn, off, None
+        return tn, off, None, bow
     if smooth and max_bow is not None and bow <= max_bow:
-        return tn, off, (c2, c1, c0)
+        return tn, off, (c2, c1, c0), bow
     return None
 
 
@@ -243,7 +244,10 @@ def straight_segments(
     to ``smooth_sagitta_rel * L`` passes too when nine in ten of the points lie within
     1.5 px of the parabola: one smooth stroke, bent or wobbling as a hand draws it,
     rather than two parallel strokes offset by a step, which a parabola bridges only
-    with many points off it.
+    with many points off it.  A segment bowing more than ``max_sagitta_px`` is dropped
+    when its parabola goes on past one of its ends (a chord of an arc; a bent side ends
+    at a corner), and one passing only with the smooth allowance also when its points
+    over the whole extent, ends included, bow more than that.
 
     Parameters
     ----------
@@ -292,10 +296,13 @@ def straight_segments(
                             smooth_sagitta_rel * length)
         if fit is None:
             continue
-        tn, off, bent = fit
+        tn, off, bent, bow = fit
         if bent is not None and not _bent_side(rel @ u, rel @ np.array([-u[1], u[0]]),
                                                length, strip_px,
                                                smooth_sagitta_rel * length, bent):
+            continue
+        if bent is None and bow > max_sagitta_px and _curve_goes_on(
+                rel @ u, rel @ np.array([-u[1], u[0]]), length, _polyfit(tn, off, 2)):
             continue
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
