@@ -74,6 +74,7 @@ from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
     close_corners,
     hough_segments,
+    join_bent_pieces,
     longest_on_band,
     merge_segments,
     split_at_junctions,
@@ -134,6 +135,9 @@ MAX_SAGITTA_REL, CLEAN_SAGITTA_REL = 0.02, 0.03
 #: ... and, on clean paper, by this share when the stroke is smooth (nearly all its
 #: centre-line points on one parabola: a hand-drawn side's bend, not a step)
 SMOOTH_SAGITTA_REL = 0.05
+#: drawings on clean paper: pieces of a bent stroke this many degrees apart, ends within
+#: ``line_merge.gap_px``, are joined when their union passes the straightness check
+BENT_JOIN_DEG = 15.0
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -456,7 +460,11 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     segs = merge_segments(raw, **merge)
     ridge = centreline_points(closed, maps.ridge)
     segs = straight_segments(segs, ridge, **straight)
-    segs = _shorten(merge_segments(segs, **merge), DILATE_ITERATIONS)
+    segs = merge_segments(segs, **merge)
+    if clean:
+        segs = join_bent_pieces(segs, ridge, max_angle_deg=BENT_JOIN_DEG,
+                                gap_px=lm.gap_px * zoom, **straight)
+    segs = _shorten(segs, DILATE_ITERATIONS)
     if len(segs):
         r = max(0, round(BAND_GROW_PX * s))
         near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))

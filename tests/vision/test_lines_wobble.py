@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 
 from hmlv.vision.extract import extract_layer0
-from hmlv.vision.operators.lines import straight_segments
+from hmlv.vision.operators.lines import join_bent_pieces, straight_segments
 from hmlv.vision.presets import load_preset
 
 #: the tolerances straight_segments gets on clean paper
@@ -110,3 +110,23 @@ def test_the_sides_of_wobbly_hand_drawn_polygons_are_found():
     # four in five are lost)
     assert missed <= 0.6 * total, (missed, total)
 
+
+
+def test_the_two_pieces_of_a_bent_side_are_joined_but_not_chords_of_an_arc():
+    # a 140 px side bending by 5 px: Hough pieces either side of the bend, 8 degrees apart
+    pts = _bent(140.0, 5.0)
+    pieces = np.array([[50.0, 100.0, 116.0, 104.9], [124.0, 104.9, 190.0, 100.0]])
+    joined = join_bent_pieces(pieces, pts, max_angle_deg=15.0, gap_px=12.0,
+                              smooth_sagitta_rel=0.05, **CLEAN)
+    assert len(joined) == 1
+    x1, _, x2, _ = joined[0]
+    assert min(x1, x2) <= 55 and max(x1, x2) >= 185
+    # two chords of a circle of radius 400, 8.6 degrees apart, their union bowing by
+    # less than 4 % of its length, but the arc goes on past both: they stay apart
+    a = np.linspace(-0.4, 0.4, 1600)
+    arc = np.stack([300 + 400 * np.sin(a), 450 - 400 * np.cos(a)], axis=1)
+    ends = [np.array([300 + 400 * np.sin(v), 450 - 400 * np.cos(v)]) for v in (-0.15, 0.0, 0.15)]
+    chords = np.array([[*ends[0], *ends[1]], [*ends[1], *ends[2]]])
+    out = join_bent_pieces(chords, arc, max_angle_deg=30.0, gap_px=12.0,
+                           smooth_sagitta_rel=0.05, **CLEAN)
+    assert len(out) == 2

@@ -19,6 +19,7 @@ __all__ = [
     "merge_segments",
     "split_at_junctions",
     "straight_segments",
+    "join_bent_pieces",
     "close_corners",
     "longest_on_band",
 ]
@@ -314,6 +315,87 @@ def straight_segments(
     return segs[keep]
 
 
+def join_bent_pieces(
+    segments: np.ndarray,
+    centreline: np.ndarray,
+    *,
+    max_angle_deg: float,
+    gap_px: float,
+    **straight,
+) -> np.ndarray:
+    """Join the two pieces of a bent stroke: their union replaces them when it is straight.
+
+    A hand-drawn side that bends along its length gives Hough segments on either side of
+    the bend, a few degrees apart, which :func:`merge_segments` keeps apart.  Two
+    segments are candidate pieces when an end of one lies within ``gap_px`` of an end
+    of the other and their directions differ by at most ``max_angle_deg``; the segment
+    between their far ends replaces both when it passes :func:`straight_segments` with
+    the ``straight`` tolerances on ``centreline`` (a bow, not a corner: the strokes at a
+    corner meet at a wider angle, and an arc goes on past its chord).  Longest unions
+    first; each segment joins at most once per pass, and passes repeat until nothing
+    joins.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    centreline : ndarray
+        ``float[k, 2]`` centre-line points of the strokes.
+    max_angle_deg, gap_px : float
+        See above.
+    **straight
+        Keyword arguments of :func:`straight_segments`.
+
+    Returns
+    -------
+    ndarray
+        ``float64[m, 4]``, ``m <= n``: the segments left, then the unions.
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 100.5, 0.5)
+    >>> pts = np.stack([x, 100 + 16 * (x / 100) * (1 - x / 100)], axis=1)
+    >>> segs = np.array([[0.0, 100, 48, 104], [52.0, 104, 100, 100]])
+    >>> out = join_bent_pieces(segs, pts, max_angle_deg=12, gap_px=8, strip_px=5,
+    ...                        max_sagitta_px=1.5, smooth_sagitta_rel=0.05)
+    >>> len(out), bool(out[0, 0] < 2 and out[0, 2] > 98)
+    (1, True)
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    cos_max = math.cos(math.radians(max_angle_deg))
+    while len(segs) >= 2:
+        n = len(segs)
+        ends = segs.reshape(n, 2, 2)
+        d = segs[:, 2:] - segs[:, :2]
+        u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+        gaps = np.hypot(*(ends[:, None, :, None, :] - ends[None, :, None, :, :]).transpose(
+            4, 0, 1, 2, 3))                                   # [i, j, end of i, end of j]
+        near = gaps.reshape(n, n, 4).min(axis=2)
+        pairs = np.argwhere((near <= gap_px) & (np.abs(u @ u.T) >= cos_max)
+                            & np.triu(np.ones((n, n), dtype=bool), 1))
+        unions = []
+        for i, j in pairs:
+            a, b = np.unravel_index(int(np.argmin(gaps[i, j])), (2, 2))
+            far_i, far_j = ends[i][1 - a], ends[j][1 - b]
+            length = float(np.hypot(*(far_j - far_i)))
+            longest = max(float(np.hypot(*d[i])), float(np.hypot(*d[j])))
+            if length > longest + 0.5 * gap_px:      # the pieces continue each other
+                unions.append((length, int(i), int(j), np.concatenate([far_i, far_j])))
+        used = np.zeros(n, dtype=bool)
+        joined = []
+        for _, i, j, union in sorted(unions, key=lambda x: -x[0]):
+            if used[i] or used[j]:
+                continue
+            kept = straight_segments(union[None], centreline, **straight)
+            if len(kept):
+                used[i] = used[j] = True
+                joined.append(kept[0])
+        if not joined:
+            break
+        segs = np.vstack([segs[~used], np.array(joined)])
+    return segs
+
+
 def _bent_side(t: np.ndarray, off: np.ndarray, length: float, strip_px: float,
                max_bow: float, parabola) -> bool:
     """Whether a stroke that passed only with the larger bow is a bent side, not an arc.
@@ -343,17 +425,30 @@ def _curve_goes_on(t: np.ndarray, off: np.ndarray, length: float, parabola) -> b
     """Whether a bent stroke's parabola (offset against ``t / length - 0.5``) goes on
     beyond either end of the segment.
 
-    Past an end, by ``d`` pixels up to :data:`_GOES_ON_REL` times the length, centre-line
-    points within ``1.5 + d * _GOES_ON_SLOPE`` px of the parabola (a circle turns
-    faster than its parabola) must cover :data:`_GOES_ON_COVER` of that stretch (3 px
-    bins).  A bent side of a polygon ends at a corner, where the next side turns away
-    steeply, or runs on a few pixels (an overshoot); an arc keeps bending as before.
+    It does when the stroke's centre-line points follow the parabola (within 1.5 px,
+    in steps of at most 3 px) :data:`_GOES_ON_REL` times the length past an end, or
+    when, past the stroke's end (where they stop following it), by ``d`` pixels up
+    to :data:`_GOES_ON_REL` times the length, centre-line points within
+    ``1.5 + d * _GOES_ON_SLOPE`` px of the parabola (a circle turns faster than its
+    parabola) cover :data:`_GOES_ON_COVER` of that stretch (3 px bins).  A bent side
+    of a polygon ends at a corner, where the next side turns away steeply, or runs on a
+    few pixels (an overshoot); an arc keeps bending as before.
     """
     c2, c1, c0 = parabola
     reach = _GOES_ON_REL * length
     tn = t / length - 0.5
     miss = np.abs(off - ((c2 * tn + c1) * tn + c0))
     for d in (t - length, -t):
+        # the stroke's own end first: along the parabola in steps of at most 3 px (a
+        # Hough segment often stops short of it)
+        end = 0.0
+        for v in np.sort(d[(d > 0) & (miss <= _INLIER_PX)]):
+            if v - end > 3.0:
+                break
+            end = v
+        if end >= reach:
+            return True
+        d = d - end
         near = (d > 0) & (d <= reach) & (miss <= _INLIER_PX + _GOES_ON_SLOPE * d)
         if 3 * len(np.unique(np.floor(d[near] / 3.0).astype(int))) >= _GOES_ON_COVER * reach:
             return True
