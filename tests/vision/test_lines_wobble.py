@@ -11,6 +11,8 @@ from hmlv.vision.extract import extract_layer0
 from hmlv.vision.operators.lines import join_bent_pieces, straight_segments
 from hmlv.vision.presets import load_preset
 
+from .test_line_repairs import _found
+
 #: the tolerances straight_segments gets on clean paper
 CLEAN = {"strip_px": 5.0, "max_sagitta_px": 1.5, "max_sagitta_rel": 0.03, "min_support": 0.3,
          "extend_px": 1.2}
@@ -73,21 +75,6 @@ def _wobbly_polygon(corners, rng, bow_rel: float, width: int) -> np.ndarray:
     return img
 
 
-def _covered(a, b, lines, tol: float) -> bool:
-    """Some line lies within ``tol`` of side ``a``-``b`` and spans 80 % of it."""
-    length = float(np.hypot(*(b - a)))
-    u = (b - a) / length
-    n = np.array([-u[1], u[0]])
-    for line in lines:
-        p, q = np.asarray(line.p1) - a, np.asarray(line.p2) - a
-        if max(abs(p @ n), abs(q @ n)) > tol:
-            continue
-        lo, hi = sorted((float(p @ u), float(q @ u)))
-        if lo <= 0.1 * length and hi >= 0.9 * length:
-            return True
-    return False
-
-
 def test_the_sides_of_wobbly_hand_drawn_polygons_are_found():
     rng = np.random.default_rng(11)
     preset = load_preset("synthetic")
@@ -101,7 +88,7 @@ def test_the_sides_of_wobbly_hand_drawn_polygons_are_found():
         corners = centre + size * np.stack([np.cos(angles), np.sin(angles)], axis=1)
         img = _wobbly_polygon(corners, rng, bow_rel=0.035, width=2 + k % 2)
         lines = list(extract_layer0(img, preset).lines.values())
-        found = [_covered(a, b, lines, tol=5.0)
+        found = [_found((a, b), lines, tol=5.0)
                  for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True)]
         missed += found.count(False)
         total += len(found)
