@@ -77,6 +77,7 @@ from hmlv.vision.operators.filters import dilate, gaussian_smooth
 from hmlv.vision.operators.lines import (
     close_corners,
     hough_segments,
+    join_bent_pieces,
     longest_on_band,
     merge_segments,
     split_at_junctions,
@@ -134,6 +135,12 @@ MERGE_GAP_REL = 0.25
 #: on clean paper (see :data:`CLEAN_MAX_SIGMA`) by the second (a hand-drawn side's
 #: wobble); under Gaussian noise a curve's chord would pass as well
 MAX_SAGITTA_REL, CLEAN_SAGITTA_REL = 0.02, 0.03
+#: ... and, on clean paper, by this share when the stroke is smooth (nearly all its
+#: centre-line points on one parabola: a hand-drawn side's bend, not a step)
+SMOOTH_SAGITTA_REL = 0.05
+#: drawings on clean paper: pieces of a bent stroke this many degrees apart, ends within
+#: ``line_merge.gap_px``, are joined when their union passes the straightness check
+BENT_JOIN_DEG = 15.0
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
@@ -143,8 +150,9 @@ CORNER_REACH_PX = 24.0
 #: drawings: a line is cut to its longest run on the drawing (grown by this many
 #: pixels) and dropped when that run is less than this share of its span on it
 BAND_GROW_PX, MIN_BAND_SHARE = 2.0, 0.85
-#: drawings: gaps in a broken stroke up to this many stroke widths (and at most
-#: :data:`GAP_REL` of the shorter run beside them) count as drawn in that run
+#: drawings: gaps in a broken stroke up to this many stroke widths, or up to the
+#: merge's ``line_merge.gap_px`` (pieces merged across a gap are one stroke), and at
+#: most :data:`GAP_REL` of the shorter run beside them, count as drawn in that run
 GAP_STROKES, GAP_REL = 4.0, 0.5
 #: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
 #: levels)
@@ -463,18 +471,24 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     # in a filled shape's outline (a region's edge) nor where Gaussian noise can break
     # the band as well as the pen
     clean = estimate.sigma < CLEAN_MAX_SIGMA
-    gap = GAP_STROKES * estimate.stroke_px if clean and not estimate.filled else 0.0
+    gap = (max(GAP_STROKES * estimate.stroke_px, lm.gap_px * zoom)
+           if clean and not estimate.filled else 0.0)
     merge = {"angle_deg": lm.angle_deg, "distance_px": lm.distance_px * zoom,
              "gap_px": lm.gap_px * zoom, "gap_rel": MERGE_GAP_REL}
     straight = {"strip_px": STRIP_PX * s, "max_sagitta_px": MAX_SAGITTA_PX * s,
                 "max_sagitta_rel": CLEAN_SAGITTA_REL if clean else MAX_SAGITTA_REL,
+                "smooth_sagitta_rel": SMOOTH_SAGITTA_REL if clean else 0.0,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)
     segs = merge_segments(raw, **merge)
     ridge = centreline_points(closed, maps.ridge)
     segs = straight_segments(segs, ridge, **straight)
-    segs = _shorten(merge_segments(segs, **merge), DILATE_ITERATIONS)
+    segs = merge_segments(segs, **merge)
+    if clean:
+        segs = join_bent_pieces(segs, ridge, max_angle_deg=BENT_JOIN_DEG,
+                                gap_px=lm.gap_px * zoom, **straight)
+    segs = _shorten(segs, DILATE_ITERATIONS)
     if len(segs):
         r = max(0, round(BAND_GROW_PX * s))
         near = cv2.dilate(maps.closed, np.ones((2 * r + 1, 2 * r + 1), np.uint8))

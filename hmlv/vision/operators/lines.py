@@ -19,6 +19,7 @@ __all__ = [
     "merge_segments",
     "split_at_junctions",
     "straight_segments",
+    "join_bent_pieces",
     "close_corners",
     "longest_on_band",
 ]
@@ -177,27 +178,47 @@ def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
 
 #: straight_segments: largest offset of a stroke's own centre-line point from its line
 _INLIER_PX = 1.5
+#: straight_segments: share of a stroke's points near its first parabola fit for the
+#: larger bow ``smooth_sagitta_rel`` to be allowed
+_SMOOTH_SHARE = 0.9
+#: straight_segments: a bent stroke whose parabola goes on this share of its length past
+#: an end is an arc
+_GOES_ON_REL = 0.25
+#: ... when points near it (within 1.5 px plus this many px per px past the end) cover
+#: this share of that stretch
+_GOES_ON_SLOPE, _GOES_ON_COVER = 0.4, 0.6
 
 
-def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float):
+def _straight_fit(t, off, length: float, min_support: float, max_sagitta: float,
+                  max_bow: float | None = None):
     """The points ``(t / length - 0.5, offset)`` of a straight stroke, or ``None``: the
     points cover ``min_support`` of the length (3 px bins) and the parabola fitted to
     them (refitted once without points off it by more than 1.5 px) bows by at most
-    ``max_sagitta``."""
+    ``max_sagitta``, or by at most ``max_bow`` when at least :data:`_SMOOTH_SHARE` of
+    the points lie within 1.5 px of the first fit (one smooth stroke bowing a little,
+    not two offset strokes that a parabola bridges).  Returns the points and, when
+    only that larger bow lets them pass, the parabola's coefficients (else ``None``),
+    and the bow."""
     covered = 3 * len(np.unique(np.floor(t / 3.0).astype(int)))
     if covered < min_support * length:
         return None
     tn = t / length - 0.5
-    for _ in range(2):  # fit, then refit without stray points (other strokes at junctions)
+    smooth = True
+    for k in range(2):  # fit, then refit without stray points (other strokes at junctions)
         c2, c1, c0 = _polyfit(tn, off, 2)
         res = off - ((c2 * tn + c1) * tn + c0)
         good = np.abs(res) <= _INLIER_PX
+        if k == 0:
+            smooth = good.mean() >= _SMOOTH_SHARE
         if good.sum() < 5 or good.all():
             break
         tn, off = tn[good], off[good]
-    if abs(c2) / 4.0 > max_sagitta:
-        return None
-    return tn, off
+    bow = abs(c2) / 4.0
+    if bow <= max_sagitta:
+        return tn, off, None, bow
+    if smooth and max_bow is not None and bow <= max_bow:
+        return tn, off, (c2, c1, c0), bow
+    return None
 
 
 def straight_segments(
@@ -209,6 +230,7 @@ def straight_segments(
     min_support: float = 0.5,
     extend_px: float = 1.2,
     max_sagitta_rel: float = 0.0,
+    smooth_sagitta_rel: float = 0.0,
 ) -> np.ndarray:
     """Keep the segments whose supporting centre-line points lie on a straight line,
     refitted to those points.
@@ -219,7 +241,14 @@ def straight_segments(
     the median offset: the stroke's own points); the segment is kept when the
     parabola's sagitta over the segment, ``|c2| L^2 / 4``, is at most ``max_sagitta_px``
     (or ``max_sagitta_rel * L``: a hand-drawn stroke bows a little along its length)
-    and the points cover at least ``min_support`` of its length (3 px bins).
+    and the points cover at least ``min_support`` of its length (3 px bins).  A bow up
+    to ``smooth_sagitta_rel * L`` passes too when nine in ten of the points lie within
+    1.5 px of the parabola: one smooth stroke, bent or wobbling as a hand draws it,
+    rather than two parallel strokes offset by a step, which a parabola bridges only
+    with many points off it.  A segment bowing more than ``max_sagitta_px`` is dropped
+    when its parabola goes on past one of its ends (a chord of an arc; a bent side ends
+    at a corner), and one passing only with the smooth allowance also when its points
+    over the whole extent, ends included, bow more than that.
 
     Parameters
     ----------
@@ -264,10 +293,18 @@ def straight_segments(
                 and abs(np.median(others) - np.median(off)) >= 2 * _INLIER_PX):
             t, off = t[own], off[own]
         fit = _straight_fit(t, off, length, min_support,
-                            max(max_sagitta_px, max_sagitta_rel * length))
+                            max(max_sagitta_px, max_sagitta_rel * length),
+                            smooth_sagitta_rel * length)
         if fit is None:
             continue
-        tn, off = fit
+        tn, off, bent, bow = fit
+        if bent is not None and not _bent_side(rel @ u, rel @ np.array([-u[1], u[0]]),
+                                               length, strip_px,
+                                               smooth_sagitta_rel * length, bent):
+            continue
+        if bent is None and bow > max_sagitta_px and _curve_goes_on(
+                rel @ u, rel @ np.array([-u[1], u[0]]), length, _polyfit(tn, off, 2)):
+            continue
         keep[i] = True
         # straight refit: offset = k1 * tn + k0 along the old segment
         k1, k0 = _polyfit(tn, off, 1)
@@ -276,6 +313,146 @@ def straight_segments(
         p2 = np.array([x2, y2]) + n * (k0 + 0.5 * k1)
         segs[i] = _extend(p1, p2, pts, tol=extend_px, gap=3.0)
     return segs[keep]
+
+
+def join_bent_pieces(
+    segments: np.ndarray,
+    centreline: np.ndarray,
+    *,
+    max_angle_deg: float,
+    gap_px: float,
+    **straight,
+) -> np.ndarray:
+    """Join the two pieces of a bent stroke: their union replaces them when it is straight.
+
+    A hand-drawn side that bends along its length gives Hough segments on either side of
+    the bend, a few degrees apart, which :func:`merge_segments` keeps apart.  Two
+    segments are candidate pieces when an end of one lies within ``gap_px`` of an end
+    of the other and their directions differ by at most ``max_angle_deg``; the segment
+    between their far ends replaces both when it passes :func:`straight_segments` with
+    the ``straight`` tolerances on ``centreline`` (a bow, not a corner: the strokes at a
+    corner meet at a wider angle, and an arc goes on past its chord).  Longest unions
+    first; each segment joins at most once per pass, and passes repeat until nothing
+    joins.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    centreline : ndarray
+        ``float[k, 2]`` centre-line points of the strokes.
+    max_angle_deg, gap_px : float
+        See above.
+    **straight
+        Keyword arguments of :func:`straight_segments`.
+
+    Returns
+    -------
+    ndarray
+        ``float64[m, 4]``, ``m <= n``: the segments left, then the unions.
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 100.5, 0.5)
+    >>> pts = np.stack([x, 100 + 16 * (x / 100) * (1 - x / 100)], axis=1)
+    >>> segs = np.array([[0.0, 100, 48, 104], [52.0, 104, 100, 100]])
+    >>> out = join_bent_pieces(segs, pts, max_angle_deg=12, gap_px=8, strip_px=5,
+    ...                        max_sagitta_px=1.5, smooth_sagitta_rel=0.05)
+    >>> len(out), bool(out[0, 0] < 2 and out[0, 2] > 98)
+    (1, True)
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    cos_max = math.cos(math.radians(max_angle_deg))
+    while len(segs) >= 2:
+        n = len(segs)
+        ends = segs.reshape(n, 2, 2)
+        d = segs[:, 2:] - segs[:, :2]
+        u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+        gaps = np.hypot(*(ends[:, None, :, None, :] - ends[None, :, None, :, :]).transpose(
+            4, 0, 1, 2, 3))                                   # [i, j, end of i, end of j]
+        near = gaps.reshape(n, n, 4).min(axis=2)
+        pairs = np.argwhere((near <= gap_px) & (np.abs(u @ u.T) >= cos_max)
+                            & np.triu(np.ones((n, n), dtype=bool), 1))
+        unions = []
+        for i, j in pairs:
+            a, b = np.unravel_index(int(np.argmin(gaps[i, j])), (2, 2))
+            far_i, far_j = ends[i][1 - a], ends[j][1 - b]
+            length = float(np.hypot(*(far_j - far_i)))
+            longest = max(float(np.hypot(*d[i])), float(np.hypot(*d[j])))
+            if length > longest + 0.5 * gap_px:      # the pieces continue each other
+                unions.append((length, int(i), int(j), np.concatenate([far_i, far_j])))
+        used = np.zeros(n, dtype=bool)
+        joined = []
+        for _, i, j, union in sorted(unions, key=lambda x: -x[0]):
+            if used[i] or used[j]:
+                continue
+            kept = straight_segments(union[None], centreline, **straight)
+            if len(kept):
+                used[i] = used[j] = True
+                joined.append(kept[0])
+        if not joined:
+            break
+        segs = np.vstack([segs[~used], np.array(joined)])
+    return segs
+
+
+def _bent_side(t: np.ndarray, off: np.ndarray, length: float, strip_px: float,
+               max_bow: float, parabola) -> bool:
+    """Whether a stroke that passed only with the larger bow is a bent side, not an arc.
+
+    Its points within ``strip_px`` of the segment over its whole extent, ends included
+    (they are left out of the first fit, where other strokes meet), refitted with a
+    parabola (once more without points off it by more than 1.5 px), still bow by at most
+    ``max_bow``: a strip that cuts through a small circle sees only its flat top, and the
+    circle's points near the chord's ends betray the bow.  And the parabola does not go
+    on past either end (:func:`_curve_goes_on`).
+    """
+    sel = (np.abs(off) <= strip_px) & (t >= 0) & (t <= length)
+    tn, o = t[sel] / length - 0.5, off[sel]
+    if len(tn) >= 5:
+        for _ in range(2):
+            c2, c1, c0 = _polyfit(tn, o, 2)
+            good = np.abs(o - ((c2 * tn + c1) * tn + c0)) <= _INLIER_PX
+            if good.sum() < 5 or good.all():
+                break
+            tn, o = tn[good], o[good]
+        if abs(c2) / 4.0 > max_bow:
+            return False
+    return not _curve_goes_on(t, off, length, parabola)
+
+
+def _curve_goes_on(t: np.ndarray, off: np.ndarray, length: float, parabola) -> bool:
+    """Whether a bent stroke's parabola (offset against ``t / length - 0.5``) goes on
+    beyond either end of the segment.
+
+    It does when the stroke's centre-line points follow the parabola (within 1.5 px,
+    in steps of at most 3 px) :data:`_GOES_ON_REL` times the length past an end, or
+    when, past the stroke's end (where they stop following it), by ``d`` pixels up
+    to :data:`_GOES_ON_REL` times the length, centre-line points within
+    ``1.5 + d * _GOES_ON_SLOPE`` px of the parabola (a circle turns faster than its
+    parabola) cover :data:`_GOES_ON_COVER` of that stretch (3 px bins).  A bent side
+    of a polygon ends at a corner, where the next side turns away steeply, or runs on a
+    few pixels (an overshoot); an arc keeps bending as before.
+    """
+    c2, c1, c0 = parabola
+    reach = _GOES_ON_REL * length
+    tn = t / length - 0.5
+    miss = np.abs(off - ((c2 * tn + c1) * tn + c0))
+    for d in (t - length, -t):
+        # the stroke's own end first: along the parabola in steps of at most 3 px (a
+        # Hough segment often stops short of it)
+        end = 0.0
+        for v in np.sort(d[(d > 0) & (miss <= _INLIER_PX)]):
+            if v - end > 3.0:
+                break
+            end = v
+        if end >= reach:
+            return True
+        d = d - end
+        near = (d > 0) & (d <= reach) & (miss <= _INLIER_PX + _GOES_ON_SLOPE * d)
+        if 3 * len(np.unique(np.floor(d[near] / 3.0).astype(int))) >= _GOES_ON_COVER * reach:
+            return True
+    return False
 
 
 def _extend(p1: np.ndarray, p2: np.ndarray, pts: np.ndarray, *, tol: float, gap: float):
