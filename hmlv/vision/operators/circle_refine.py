@@ -87,18 +87,27 @@ def refine_circle(
 
 
 def _best_circle(pts, cx, cy, offsets, r_lo, r_step, n_r, n_bins):
-    """(bins, x, y, r) of the best-supported circle with centre on a grid around ``cx, cy``."""
+    """(bins, x, y, r) of the best-supported circle with centre on a grid around ``cx, cy``.
+
+    Every (centre, point) pair is binned by radius and direction; a circle's support is
+    the number of direction bins holding at least one of its points.  The offsets and
+    the bins are in float32 (half the work of float64; pixel offsets from the centre
+    are exact in it), the direction bin from ``arctan2`` directly.
+    """
     gx, gy = np.meshgrid(offsets, offsets)
     centres = np.column_stack([cx + gx.ravel(), cy + gy.ravel()])  # K x 2
-    vx = pts[None, :, 0] - centres[:, 0:1]
-    vy = pts[None, :, 1] - centres[:, 1:2]
-    rb = np.rint((np.hypot(vx, vy) - r_lo) / r_step).astype(np.int64)
-    ab = ((np.degrees(np.arctan2(vy, vx)) % 360.0) * (n_bins / 360.0)).astype(np.int64) % n_bins
-    kk = np.broadcast_to(np.arange(len(centres))[:, None], rb.shape)
+    vx = (pts[None, :, 0] - centres[:, 0:1]).astype(np.float32)
+    vy = (pts[None, :, 1] - centres[:, 1:2]).astype(np.float32)
+    rb = np.rint((np.hypot(vx, vy) - np.float32(r_lo)) * np.float32(1.0 / r_step))
+    rb = rb.astype(np.int64)
+    # arctan2 lies in [-pi, pi]: shifted by a whole turn, truncation is the floor
+    turns = np.arctan2(vy, vx) * np.float32(n_bins / (2.0 * np.pi)) + np.float32(n_bins)
+    ab = turns.astype(np.int64) % n_bins
     ok = (rb >= 0) & (rb < n_r)
-    occupied = np.zeros((len(centres), n_r, n_bins), dtype=bool)
-    occupied[kk[ok], rb[ok], ab[ok]] = True
-    counts = occupied.sum(axis=2)  # K x n_r
+    cell = (np.arange(len(centres))[:, None] * n_r + rb) * n_bins + ab
+    occupied = np.zeros(len(centres) * n_r * n_bins, dtype=bool)
+    occupied[cell[ok]] = True
+    counts = occupied.reshape(len(centres), n_r, n_bins).sum(axis=2)  # K x n_r
     k, j = divmod(int(np.argmax(counts)), n_r)
     return int(counts[k, j]), float(centres[k, 0]), float(centres[k, 1]), r_lo + j * r_step
 
