@@ -105,11 +105,19 @@ def _fit(
     half = 0.5 * (hi - lo)
     if half > 0 and len(pts) >= 5:
         s = (t - 0.5 * (hi + lo)) / half  # -1 .. 1 across the side
-        curvature = np.polyfit(s, offset, 2)[0]
+        curvature = _quadratic_coefficient(s, offset)
         if abs(float(curvature)) > max_sagitta_px:  # offset at the ends minus the middle
             return None
     a, b = centre + lo * u, centre + hi * u
     return (float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+
+
+def _quadratic_coefficient(s: np.ndarray, y: np.ndarray) -> float:
+    """Leading coefficient of the least-squares parabola ``y ~ c2 s^2 + c1 s + c0``
+    (``np.polyfit(s, y, 2)[0]``; by its normal equations, well conditioned for ``s``
+    in [-1, 1], at a fraction of the cost on a few dozen points)."""
+    basis = np.vstack([s * s, s, np.ones_like(s)])
+    return float(np.linalg.solve(basis @ basis.T, basis @ y)[0])
 
 
 def drop_contained(segments: np.ndarray, *, distance_px: float = 2.0) -> np.ndarray:

@@ -116,20 +116,17 @@ def edge_support(segments: np.ndarray, lines: np.ndarray, dist_px: float, angle_
     ta, tb = _project(a, p, u), _project(b, p, u)
     lo = np.clip(np.minimum(ta, tb), 0.0, length[:, None])
     hi = np.clip(np.maximum(ta, tb), 0.0, length[:, None])
-    for i in np.flatnonzero(along.any(axis=1) & (length > 0)).tolist():
-        j = np.flatnonzero(along[i] & (hi[i] > lo[i]))
-        if not len(j):
-            continue
-        order = np.argsort(lo[i, j], kind="stable")
-        starts, ends = lo[i, j][order], hi[i, j][order]
-        covered, reach = 0.0, -np.inf
-        for st, en in zip(starts.tolist(), ends.tolist(), strict=True):
-            if en <= reach:
-                continue
-            covered += en - max(st, reach)
-            reach = en
-        out[i] = covered / length[i]
-    return out
+    # the union of each segment's stretches, all segments at once: sorted by start,
+    # each stretch adds what reaches beyond the furthest end before it
+    use = along & (hi > lo) & (length > 0)[:, None]
+    lo, hi = np.where(use, lo, 0.0), np.where(use, hi, 0.0)
+    order = np.argsort(lo, axis=1, kind="stable")
+    starts, ends = np.take_along_axis(lo, order, 1), np.take_along_axis(hi, order, 1)
+    reach = np.empty_like(ends)
+    reach[:, 0] = -np.inf
+    np.maximum.accumulate(ends[:, :-1], axis=1, out=reach[:, 1:])
+    covered = np.maximum(ends - np.maximum(starts, reach), 0.0).sum(axis=1)
+    return np.where(length > 0, covered / np.maximum(length, 1e-12), 0.0)
 
 
 def corner_pair_quality(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances
