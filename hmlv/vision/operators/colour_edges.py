@@ -180,9 +180,12 @@ def flat_steps(
     """
     # a smoothed uint8 step is a staircase of equal differences, whose gradient is a
     # plateau that non-maximum suppression drops: smooth again in floating point
-    src = cv2.GaussianBlur(np.asarray(smooth, dtype=np.float32), (5, 5), 0)
+    # (per plane: the same as one blur of the float colour image, without its
+    # costly float split)
+    planes = cv2.split(smooth) if np.ndim(smooth) == 3 else (smooth,)
     gx, gy, mag = None, None, None
-    for plane in cv2.split(src):
+    for channel in planes:
+        plane = cv2.GaussianBlur(np.asarray(channel, dtype=np.float32), (5, 5), 0)
         px = cv2.Sobel(plane, cv2.CV_32F, 1, 0)
         py = cv2.Sobel(plane, cv2.CV_32F, 0, 1)
         pm = cv2.magnitude(px, py)
@@ -190,17 +193,24 @@ def flat_steps(
             gx, gy, mag = px, py, pm
         else:
             more = pm > mag
-            gx, gy, mag = np.where(more, px, gx), np.where(more, py, gy), np.maximum(pm, mag)
+            np.copyto(gx, px, where=more)
+            np.copyto(gy, py, where=more)
+            np.maximum(pm, mag, out=mag)
     scale = 16.0            # Canny on integer gradients: keep a sixteenth of a level
-    dx = np.clip(np.rint(gx * scale), -32767, 32767).astype(np.int16)
-    dy = np.clip(np.rint(gy * scale), -32767, 32767).astype(np.int16)
+    # rounded to the nearest and saturated, as np.rint and a clip to int16 would
+    dx = cv2.multiply(gx, scale, dtype=cv2.CV_16S)
+    dy = cv2.multiply(gy, scale, dtype=cv2.CV_16S)
     edges = cv2.Canny(dx, dy, threshold1=float(min_step) * scale,
                       threshold2=STEP_HIGH * float(min_step) * scale, L2gradient=True)
-    ys, xs = np.nonzero(edges)
-    if not len(ys):
-        return edges
     # the mean gradient over 5 x 5 pixels (one pixel of a texture can be flat)
     level = cv2.blur(mag, (5, 5))
+    # both samples lie within reach_px (rounded) of the pixel: where no flat level
+    # is that near (a textured table), no edge pixel can stay, and none is looked at
+    side = 2 * int(np.ceil(reach_px + 0.5)) + 1
+    flat_near = cv2.erode(level, np.ones((side, side), np.uint8)) <= flat_level
+    ys, xs = np.nonzero((edges > 0) & flat_near)
+    if not len(ys):
+        return np.zeros_like(edges)
     h, w = level.shape
     own = mag[ys, xs]
     ux, uy = gx[ys, xs] / np.maximum(own, 1e-6), gy[ys, xs] / np.maximum(own, 1e-6)
