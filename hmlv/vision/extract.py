@@ -303,7 +303,7 @@ def extract_layer0(
                             center_px=tol.same_center_px * view.zoom)
     if p.pipeline == "drawing":
         sectors = split_at_diameters(sectors, found.segments, tol_px=tol.meet_px * view.zoom,
-                                     round_ratio=tol.round_ratio)
+                                     round_ratio=tol.round_ratio, support=maps.closed)
     corners = corner_points(maps, found, p, view.zoom)
     textures = textures_of(clean, maps, found.band, p, view.zoom)
     return to_evidence(image_name, view, found.segments, sectors, corners, textures)

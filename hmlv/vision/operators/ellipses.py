@@ -32,6 +32,9 @@ __all__ = [
     "snap_to_sectors",
     "halves_on_line_ends",
     "split_at_diameters",
+    "thin",
+    "junctions",
+    "cut_at_junctions",
 ]
 
 
@@ -165,16 +168,38 @@ def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.n
     return np.stack([xs, ys], axis=1).astype(np.float64)
 
 
-def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
+#: two pieces that each cover at least :data:`DETERMINED_DEG` of their own ellipse join
+#: only when the joint fit's residual is at most this many times the larger of their
+#: own (plus 0.1 px): two wheels side by side, each a clear arc, fit one wide ellipse
+#: through both within the absolute join limit when they are small
+JOIN_RATIO = 1.5
+#: see :data:`JOIN_RATIO`: an arc this long fixes its ellipse's centre and axes
+DETERMINED_DEG = 180.0
+
+
+def _determined(points: np.ndarray, fits) -> bool:
+    """Whether points fit an acceptable ellipse and cover :data:`DETERMINED_DEG` of it."""
+    fit = fits(points)
+    if fit is None:
+        return False
+    start, end = arc_extent(points, *fit)
+    return end - start >= DETERMINED_DEG
+
+
+def _join_pieces(pieces, fits, residual_of, join_px: float,
+                 cut: list[bool]) -> tuple[list[np.ndarray], list[bool]]:
     """Agglomerate curve pieces, best joint fit first (see :func:`fit_sectors`).
 
     The joint residuals live in a matrix (``inf`` for pairs that are not near or do
     not fit); a join deletes the two rows and adds one for the joined piece, so each
     pair is fitted once and every step is one ``argmin`` (the first minimum in
-    row-major order, as a scan over the pairs ``i < j`` would pick).
+    row-major order, as a scan over the pairs ``i < j`` would pick).  ``cut`` marks the
+    pieces cut at junctions; a joined piece is cut when one of its two was.
     """
     clusters = [q for q in pieces]
+    cut = list(cut)
     res = [residual_of(q) for q in clusters]
+    whole = [_determined(q, fits) for q in clusters]
 
     def box(q: np.ndarray) -> tuple[float, float, float, float]:
         lo, hi = q.min(axis=0), q.max(axis=0)
@@ -193,6 +218,8 @@ def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
         if fits(joint, limit) is None:
             return np.inf
         r = residual_of(joint)
+        if whole[i] and whole[j] and r > JOIN_RATIO * max(res[i], res[j]) + 0.1:
+            return np.inf   # two curves each fixed by its own points: they must agree
         return r if r == r else np.inf   # a NaN residual is never the best join
 
     n = len(clusters)
@@ -209,12 +236,17 @@ def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
             break
         joint = np.vstack([clusters[i], clusters[j]])
         for k in (j, i):
-            del clusters[k], res[k]
+            del clusters[k], res[k], whole[k]
+        joint_cut = cut[i] or cut[j]
+        for k in (j, i):
+            del cut[k]
+        cut.append(joint_cut)
         keep = np.ones(len(table), dtype=bool)
         keep[[i, j]] = False
         table = table[keep][:, keep]
         clusters.append(joint)
         res.append(residual_of(joint))
+        whole.append(_determined(joint, fits))
         boxes = np.vstack([boxes[keep], box(joint)])
         m = len(clusters)
         grown = np.full((m, m), np.inf)
@@ -223,7 +255,7 @@ def _join_pieces(pieces, fits, residual_of, join_px: float) -> list[np.ndarray]:
         for k in earlier[near(m - 1, earlier)].tolist():
             grown[k, m - 1] = joint_residual(k, m - 1)
         table = grown
-    return clusters
+    return clusters, cut
 
 
 def centreline_groups(
@@ -253,6 +285,39 @@ def centreline_groups(
         if len(chunk_x) >= max(min_points, 5):
             groups.append(np.stack([chunk_x, chunk_y], axis=1).astype(np.float64))
     return groups
+
+
+def _curve_pieces(mask: np.ndarray, min_points: int, ridge: np.ndarray | None,
+                  fits) -> tuple[list[np.ndarray], list[bool]]:
+    """Centre-line groups of a map's connected parts, the parts that no ellipse fits whole
+    cut at their junctions (:func:`cut_at_junctions`).
+
+    A curve touching other strokes (a wheel on a train's body, two wheels side by side,
+    a wheel and its diameter) is one part with the strokes it touches; between the
+    junctions it falls apart into arcs, which the join of :func:`fit_sectors` brings
+    together again, and straight pieces, which no ellipse fits.  Returns the groups and
+    which of them were cut.
+    """
+    ridge = _ridge(mask) if ridge is None else ridge & (mask > 0)
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    if n <= 1:
+        return [], []
+    groups = centreline_groups(mask, min_points=min_points, ridge=ridge)
+    keep, failed = [], np.zeros(n, dtype=bool)
+    for g in groups:
+        if fits(g) is not None:
+            keep.append(g)
+        else:
+            x, y = int(g[0, 0]), int(g[0, 1])
+            failed[labels[y, x]] = True
+    failed[0] = False
+    cut = [False] * len(keep)
+    if failed.any():
+        part = np.where(failed[labels], mask, 0).astype(np.uint8)
+        more = centreline_groups(cut_at_junctions(part), min_points=min_points, ridge=ridge)
+        keep += more
+        cut += [True] * len(more)
+    return keep, cut
 
 
 def fit_sectors(
@@ -288,7 +353,8 @@ def fit_sectors(
     mask : ndarray
         ``uint8[h, w]`` binary map (dilated edges with straight segments erased).
     min_points : int
-        Parts with fewer centre-line points are skipped.
+        Parts with fewer centre-line points are skipped, unless they have half as many
+        and cover at least :data:`DETERMINED_DEG` of their ellipse (a small wheel).
     max_residual_px, max_residual_rel : float
         A fit is accepted when the RMS radial residual (:func:`ellipse_residual`) is at
         most ``max_residual_px + max_residual_rel * b``.
@@ -363,21 +429,34 @@ def fit_sectors(
         return ellipse_residual(pts, center, axes, ang)
 
     # pieces of one curve (split where lines were erased) are joined when a joint fit holds
-    pieces = centreline_groups(mask, min_points=max(5, min_points // 3), ridge=ridge)
-    clusters = _join_pieces(pieces, fits, _residual_of, join_px)
+    least = max(5, min_points // 3)
+    if split:
+        pieces, cut = _curve_pieces(mask, least, ridge, fits)
+    else:
+        pieces = centreline_groups(mask, min_points=least, ridge=ridge)
+        cut = [False] * len(pieces)
+    clusters, cut = _join_pieces(pieces, fits, _residual_of, join_px, cut)
     out: list[Sector] = []
-    todo = [(pts, 0) for pts in clusters]
+    todo = [(pts, 0, c) for pts, c in zip(clusters, cut, strict=True)]
     while todo:
-        pts, depth = todo.pop()
-        if len(pts) < max(min_points, 5):
+        pts, depth, was_cut = todo.pop()
+        if len(pts) < max(min_points // 2, 5):
             continue
-        fit = fits(pts)
+        # a piece cut out of a larger part may hold a straight stroke's end: the
+        # relative allowance for a wobbly pen would pass it
+        fit = fits(pts, max_residual_px if was_cut else None)
         if fit is None:
             # two curves touching (wheels side by side) form one part: split it in two
             if split and depth < 2 and len(pts) >= 2 * min_points:
-                todo.extend((half, depth + 1) for half in _two_means(pts))
+                todo.extend((half, depth + 1, was_cut) for half in _two_means(pts))
             continue
         center, (a, b), ang = fit
+        if len(pts) < min_points:
+            # a small wheel has fewer points than min_points: enough when they cover
+            # half of their ellipse or more
+            r0, r1 = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
+            if r1 - r0 < DETERMINED_DEG:
+                continue
         raw = pts
         if support is not None:
             pts, (center, (a, b), ang) = _refine(pts, fit, ridge_pts, support_px, fits)
@@ -388,10 +467,13 @@ def fit_sectors(
         start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
         if end - start < min_extent_deg or _flat(center, (a, b), ang, start, end):
             continue
-        if end - start >= _CLOSED_DEG and _polygon(raw, center, (a, b), ang):
+        # the drawing's own points decide polygon or polyline: grown by the support, a
+        # corner of a small square can come round to a full arc
+        r0, r1 = arc_extent(raw, center, (a, b), ang, bin_deg=bin_deg)
+        closed = min(end - start, r1 - r0) >= _CLOSED_DEG
+        if closed and _polygon(raw, center, (a, b), ang):
             continue
-        if (support is not None and end - start < _CLOSED_DEG
-                and _polyline(raw, center, (a, b), ang)):
+        if support is not None and not closed and _polyline(raw, center, (a, b), ang):
             continue
         full = end - start >= full_min_deg
         out.append(Sector(center, (a, b), ang, start, end, full))
@@ -470,6 +552,10 @@ def _nearer_to_pieces(pts: np.ndarray, p0: np.ndarray, d: np.ndarray, center, ax
 #: most :data:`POLYGON_RATIO` times as far from a path of at most this many straight
 #: pieces (Douglas-Peucker, tolerance 5 % of the path's length) as from the ellipse
 _OPEN_PIECES = 3
+#: ... where the ordered points jump by more than this share of the ellipse's perimeter,
+#: the path breaks into runs, each with at most :data:`_OPEN_PIECES` pieces (strokes of
+#: a small square on either side of a junction, which one ellipse fits)
+_RUN_GAP_REL = 0.15
 
 
 def _polyline(pts: np.ndarray, center, axes, angle: float) -> bool:
@@ -481,12 +567,25 @@ def _polyline(pts: np.ndarray, center, axes, angle: float) -> bool:
     # start the ordering after the largest angular gap (the arc's missing part)
     t0 = np.sort(t)[int(np.argmax(gap))]
     order = np.argsort(np.mod(t - t0 - 1e-9, 2 * np.pi))
-    path = pts[order].astype(np.float32).reshape(-1, 1, 2)
-    poly = cv2.approxPolyDP(path, 0.05 * cv2.arcLength(path, False), False).reshape(-1, 2)
-    if not 2 <= len(poly) - 1 <= _OPEN_PIECES:
+    path = pts[order]
+    jump = np.hypot(*np.diff(path, axis=0).T)
+    perimeter = math.pi * (axes[0] + axes[1])
+    breaks = np.flatnonzero(jump > max(4.0, _RUN_GAP_REL * perimeter)) + 1
+    starts, ends = [], []
+    for run in np.split(path, breaks):
+        if len(run) < 2:
+            continue
+        curve = run.astype(np.float32).reshape(-1, 1, 2)
+        poly = cv2.approxPolyDP(curve, 0.05 * cv2.arcLength(curve, False), False)
+        poly = poly.reshape(-1, 2).astype(np.float64)
+        if len(poly) - 1 > _OPEN_PIECES:
+            return False
+        starts.append(poly[:-1])
+        ends.append(poly[1:])
+    if sum(len(q) for q in starts) < 2:
         return False
-    p0 = poly[:-1].astype(np.float64)
-    return _nearer_to_pieces(pts, p0, poly[1:].astype(np.float64) - p0, center, axes, angle)
+    p0 = np.vstack(starts)
+    return _nearer_to_pieces(pts, p0, np.vstack(ends) - p0, center, axes, angle)
 
 
 def _point_distance(points: np.ndarray, center, axes, angle: float) -> np.ndarray:
@@ -623,7 +722,8 @@ def merge_sectors(sectors: list[Sector], *, center_px: float = 6.0, axes_rel: fl
 
 
 def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: float,
-                       round_ratio: float = 0.8, full_deg: float = 300.0) -> list[Sector]:
+                       round_ratio: float = 0.8, full_deg: float = 300.0,
+                       support: np.ndarray | None = None) -> list[Sector]:
     """Round full sectors cut by a diameter, each read as its two half sectors.
 
     A circle split by a diameter into two semicircular sectors (a train's wheel drawn
@@ -633,7 +733,11 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
     ``max(tol_px, 0.1 a)`` of the segment's line and its two ends lie on opposite sides
     of the centre, inside the curve grown by a quarter of its radius, one of them
     within that quarter of the curve (a diameter drawn short at one end).  Such a sector is
-    replaced by the two halves on either side of the diameter (``full=False``).
+    replaced by the two halves on either side of the diameter (``full=False``).  With
+    ``support`` (the drawing's strokes), a diameter too short for the line finder counts
+    as well: a chord through the centre lying on the drawing along
+    :data:`DIAMETER_COVER` of its inner part (to :data:`DIAMETER_REACH` of the radius
+    on either side), while the chord across it is not (a filled or crossed disk).
 
     Parameters
     ----------
@@ -644,19 +748,21 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
         Smallest distance allowed between the centre and the diameter's line.
     round_ratio, full_deg : float
         What counts as a round and a full sector.
+    support : ndarray, optional
+        ``uint8`` or ``bool[h, w]`` map of the drawn strokes.
 
     Returns
     -------
     list of Sector
     """
     segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
-    if not len(segs):
+    if not len(segs) and support is None:
         return list(sectors)
     out: list[Sector] = []
     for s in sectors:
         a, b = s.axes
         diameter = None
-        if b >= round_ratio * a and s.extent >= full_deg:
+        if b >= round_ratio * a and s.extent >= full_deg and len(segs):
             c = np.asarray(s.center, dtype=np.float64)
             p, q = segs[:, :2] - c, segs[:, 2:] - c
             d = q - p
@@ -668,6 +774,9 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
                   & (np.maximum(rp, rq) <= 1.25 * r) & ((p * q).sum(axis=1) < 0))
             if ok.any():
                 diameter = d[int(np.argmax(np.where(ok, length, -1.0)))]
+        if diameter is None and support is not None and b >= round_ratio * a \
+                and s.extent >= full_deg:
+            diameter = _drawn_diameter(support, s, max(tol_px, 0.1 * (a + b) / 2))
         if diameter is None:
             out.append(s)
             continue
@@ -675,6 +784,59 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
         out += [Sector(s.center, s.axes, s.angle, t0, t0 + 180.0, False),
                 Sector(s.center, s.axes, s.angle, t0 + 180.0, t0 + 360.0, False)]
     return out
+
+
+#: a drawn diameter lies on the strokes along at least this share of its inner part ...
+DIAMETER_COVER = 0.9
+#: ... which reaches this share of the radius from the centre on either side (the
+#: rest runs into the rim's stroke)
+DIAMETER_REACH = 0.75
+
+
+def _chord_cover(support: np.ndarray, centre: np.ndarray, u: np.ndarray, reach: float,
+                 offset_px: float = 0.0) -> float:
+    """Largest share on ``support`` of a chord ``centre + s n + t u``, ``|t| <= reach``,
+    over offsets ``s`` (whole pixels up to ``offset_px``) along the normal ``n``: the
+    centre line of a stroke drawn as its two edges (a filled drawing) lies between them."""
+    n = max(8, math.ceil(2.0 * reach))
+    t = np.linspace(-reach, reach, n)
+    normal = np.array([-u[1], u[0]])
+    h, w = support.shape
+    best = 0.0
+    for off in np.arange(-math.floor(offset_px), math.floor(offset_px) + 1):
+        x = centre[0] + off * normal[0] + t * u[0]
+        y = centre[1] + off * normal[1] + t * u[1]
+        xi, yi = np.rint(x).astype(int), np.rint(y).astype(int)
+        inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
+        best = max(best, float(support[yi[inside], xi[inside]].astype(bool).sum() / n))
+    return best
+
+
+def _drawn_diameter(support: np.ndarray, s: Sector, tol_px: float) -> np.ndarray | None:
+    """Direction of a diameter drawn across a round sector (see
+    :func:`split_at_diameters`; offsets up to ``tol_px``), or ``None``."""
+    centre = np.asarray(s.center, dtype=np.float64)
+    reach = DIAMETER_REACH * min(s.axes)
+    step = 2
+    units = [np.array([math.cos(math.radians(d)), math.sin(math.radians(d))])
+             for d in range(0, 180, step)]
+    covers = np.array([_chord_cover(support, centre, u, reach, tol_px) for u in units])
+    k = int(np.argmax(covers))
+    if covers[k] < DIAMETER_COVER:
+        return None
+    # a stroke wider than one direction's chord: the middle of the directions as good
+    good = covers >= covers[k] - 0.02
+    lo = hi = 0
+    while lo < len(units) // 2 and good[(k - lo - 1) % len(units)]:
+        lo += 1
+    while hi < len(units) // 2 and good[(k + hi + 1) % len(units)]:
+        hi += 1
+    r = math.radians(step * (k + (hi - lo) / 2.0))
+    best = np.array([math.cos(r), math.sin(r)])
+    across = np.array([-best[1], best[0]])
+    if _chord_cover(support, centre, across, reach, tol_px) >= 0.5:
+        return None
+    return best
 
 
 def erase_sectors(mask: np.ndarray, sectors: list[Sector], *, thickness: int) -> np.ndarray:
@@ -931,4 +1093,85 @@ def chord_segments(
                 alone.append(ellipse_residual(q, c, a, g))
         best = min(alone) if alone else max_residual_px
         out[i] = res <= max_residual_px and res <= join_px + 1.5 * best
+    return out
+
+
+# -- curve pieces between junctions ---------------------------------------------------
+# neighbours of a pixel in the order P2..P9 of Zhang and Suen (N, NE, E, SE, S, SW, W, NW)
+_NEIGHBOURS = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
+
+
+def _neighbour_code(img: np.ndarray) -> np.ndarray:
+    """Each pixel's 8 neighbours as bits (bit ``k`` for ``_NEIGHBOURS[k]``), ``int[h, w]``."""
+    p = np.pad(img.astype(np.uint8), 1)
+    h, w = img.shape
+    code = np.zeros((h, w), dtype=np.int32)
+    for k, (dy, dx) in enumerate(_NEIGHBOURS):
+        code |= p[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w].astype(np.int32) << k
+    return code
+
+
+def _transitions(code: np.ndarray) -> np.ndarray:
+    """Number of 0 -> 1 steps around the neighbour ring P2, P3, ..., P9, P2."""
+    bits = (code[..., None] >> np.arange(8)) & 1
+    return ((bits == 0) & (np.roll(bits, -1, axis=-1) == 1)).sum(axis=-1)
+
+
+def _thinning_tables() -> tuple[np.ndarray, np.ndarray]:
+    codes = np.arange(256)
+    bits = (codes[:, None] >> np.arange(8)) & 1
+    p2, p4, p6, p8 = bits[:, 0], bits[:, 2], bits[:, 4], bits[:, 6]
+    count = bits.sum(axis=1)
+    ok = (count >= 2) & (count <= 6) & (_transitions(codes) == 1)
+    first = ok & (p2 * p4 * p6 == 0) & (p4 * p6 * p8 == 0)
+    second = ok & (p2 * p4 * p8 == 0) & (p2 * p6 * p8 == 0)
+    return first, second
+
+
+_THIN_FIRST, _THIN_SECOND = _thinning_tables()
+
+
+def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
+    """One-pixel skeleton of a binary map by Zhang-Suen thinning, ``bool[h, w]``."""
+    ys, xs = np.nonzero(mask)
+    if len(xs) == 0:
+        return np.zeros(mask.shape, dtype=bool)
+    y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
+    img = mask[y0:y1, x0:x1] > 0
+    for _ in range(max_iterations):
+        changed = False
+        for table in (_THIN_FIRST, _THIN_SECOND):
+            gone = img & table[_neighbour_code(img)]
+            if gone.any():
+                img = img & ~gone
+                changed = True
+        if not changed:
+            break
+    out = np.zeros(mask.shape, dtype=bool)
+    out[y0:y1, x0:x1] = img
+    return out
+
+
+def junctions(skeleton: np.ndarray) -> np.ndarray:
+    """Branch points of a one-pixel skeleton (three or more branches leave them),
+    ``int[k, 2]`` rows ``x, y``."""
+    code = _neighbour_code(skeleton)
+    branch = skeleton & (_transitions(code) >= 3)
+    ys, xs = np.nonzero(branch)
+    return np.stack([xs, ys], axis=1)
+
+
+def cut_at_junctions(mask: np.ndarray, *, grow_px: float = 1.5) -> np.ndarray:
+    """Copy of a binary map with a disk removed at every branch point of its skeleton
+    (:func:`thin`, :func:`junctions`), so that strokes meeting there fall apart into
+    the pieces between junctions.  A disk's radius is the stroke's half width there (the
+    distance to the background) plus ``grow_px``."""
+    skeleton = thin(mask)
+    points = junctions(skeleton)
+    out = mask.copy()
+    if len(points) == 0:
+        return out
+    dist = cv2.distanceTransform(mask, distanceType=cv2.DIST_L2, maskSize=3)
+    for x, y in points.tolist():
+        cv2.circle(out, (x, y), int(math.ceil(dist[y, x] + grow_px)), 0, thickness=-1)
     return out
