@@ -473,7 +473,7 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         ep = p.ellipses
         sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
                                       max_residual_px=ep.max_residual_px * zoom,
-                                      max_residual_rel=ep.max_residual_rel)
+                                      max_residual_rel=ep.max_residual_rel, ridge=maps.ridge)
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)

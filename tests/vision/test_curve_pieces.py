@@ -14,6 +14,7 @@ from hmlv.vision.operators.ellipses import (
     cut_at_junctions,
     erase_segments,
     fit_sectors,
+    halves_on_line_ends,
     junctions,
     ridge_map,
     split_at_diameters,
@@ -100,3 +101,24 @@ def test_a_drawn_diameter_the_line_finder_missed_splits_the_wheel():
     assert split_at_diameters([wheel], none, tol_px=8.0, support=ring) == [wheel]
     disc = _mask(lambda m: cv2.circle(m, (160, 120), 31, 255, -1))
     assert split_at_diameters([wheel], none, tol_px=8.0, support=disc) == [wheel]
+
+
+def test_a_far_off_fit_of_a_flat_bulge_is_refitted_on_the_drawing():
+    # a cylinder lying on its side: side lines y = 90 and y = 210 ending at x = 200, the
+    # bottom's front half bulging 8 px to the right; with the arc's ends erased with the
+    # lines, a free fit of the bulge came out far too wide and off centre
+    drawing = _mask(lambda m: (cv2.line(m, (60, 90), (200, 90), 255, 5),
+                               cv2.line(m, (60, 210), (200, 210), 255, 5),
+                               cv2.ellipse(m, (200, 150), (60, 8), 90, 180, 360, 255, 5)),
+                    shape=(260, 320))
+    lines = np.array([[60.0, 90.0, 200.0, 90.0], [60.0, 210.0, 200.0, 210.0]])
+    bad = Sector((178.0, 150.0), (72.0, 30.0), 90.0, 140.0, 400.0, False)
+    out = halves_on_line_ends([bad], lines, reach_px=24.0, max_residual_px=1.5,
+                              max_residual_rel=0.05, ridge=ridge_map(drawing))
+    assert len(out) == 1 and not out[0].full
+    assert math.dist(out[0].center, (200.0, 150.0)) <= 2.0
+    assert out[0].axes[0] == pytest.approx(60.0, abs=3.0)
+    assert out[0].axes[1] == pytest.approx(8.0, abs=2.5)
+    # without the drawing, the fit's own arc is no guide to a half ellipse
+    assert halves_on_line_ends([bad], lines, reach_px=24.0, max_residual_px=1.5,
+                               max_residual_rel=0.05) == [bad]

@@ -927,7 +927,8 @@ def snap_to_sectors(
 
 
 def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px: float,
-                        max_residual_px: float, max_residual_rel: float) -> list[Sector]:
+                        max_residual_px: float, max_residual_rel: float,
+                        ridge: np.ndarray | None = None) -> list[Sector]:
     """Partial sectors refitted as half ellipses ending where two lines end.
 
     A half ellipse drawn without its back (a cylinder's bottom, a cone's front base)
@@ -941,6 +942,14 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     ``max_residual_px + max_residual_rel * b``.  The best fitting pair's half ellipse
     replaces the sector.
 
+    With ``ridge`` (the drawing's centre lines), the half ellipse is first fitted on the
+    drawing itself: its centre-line points farther than ``reach_px / 8`` from every
+    segment, within the chord's span on the side where
+    most of them lie (the bulge; the lines must leave on the other), from 1 px off the
+    chord to ``a`` away.  They must cover :data:`HALF_COVER` of the half ellipse's
+    parameter range, within the same residual bound.  A free fit of the bulge alone (its
+    ends erased with the lines) can be far off, and its arc then is no guide.
+
     Parameters
     ----------
     sectors : list of Sector
@@ -948,6 +957,8 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
         ``float[n, 4]`` rows ``x1, y1, x2, y2``.
     reach_px, max_residual_px, max_residual_rel : float
         See above.
+    ridge : ndarray, optional
+        ``bool[h, w]`` centre-line map of the drawing (:func:`ridge_map`).
 
     Returns
     -------
@@ -960,11 +971,23 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     ends = np.vstack([segs[:, :2], segs[:, 2:]])
     away = np.vstack([segs[:, 2:] - segs[:, :2], segs[:, :2] - segs[:, 2:]])
     owner = np.concatenate([np.arange(len(segs)), np.arange(len(segs))])
+    if ridge is not None:
+        ys, xs = np.nonzero(ridge)
+        ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
     out = []
     for sec in sectors:
         if not sec.full:
+            drawn = None
+            if ridge is not None:
+                r = 2.0 * sec.axes[0] + reach_px
+                box = np.abs(ridge_pts - np.asarray(sec.center)).max(axis=1) <= r
+                drawn = ridge_pts[box]
+                # the lines' own strokes are no part of the curve
+                for seg in segs:
+                    if len(drawn):
+                        drawn = drawn[_segment_distance(drawn, seg) > reach_px / 8.0]
             half = _half_on_ends(sec, ends, away, owner, reach_px, max_residual_px,
-                                 max_residual_rel)
+                                 max_residual_rel, drawn)
             if half is not None:
                 center, axes, angle, arc = half
                 start, end = arc_extent(arc, center, axes, angle, bin_deg=1.0)
@@ -974,7 +997,8 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
 
 
 def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.ndarray,
-                  reach_px: float, max_residual_px: float, max_residual_rel: float):
+                  reach_px: float, max_residual_px: float, max_residual_rel: float,
+                  drawn: np.ndarray | None = None):
     """``(center, axes, angle, arc points)`` of the best half ellipse of
     :func:`halves_on_line_ends` for one sector, or ``None``."""
     arc = sec.arc_points(64)
@@ -988,15 +1012,20 @@ def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.nda
         for j in idx[m + 1:]:
             if owner[i] == owner[j]:
                 continue
-            half = _half_through(arc, ends[i], ends[j], away[[i, j]])
-            if half is None:
+            found = None
+            if drawn is not None and len(drawn):
+                found = _half_on_drawing(drawn, ends[i], ends[j], away[[i, j]])
+            if found is None:
+                found = _half_through(arc, ends[i], ends[j], away[[i, j]])
+            if found is None:
                 continue
-            res = float(np.sqrt(np.mean(_point_distance(arc, *half) ** 2)))
+            half, inner = found
+            res = float(np.sqrt(np.mean(_point_distance(inner, *half) ** 2)))
             if res <= max_residual_px + max_residual_rel * half[1][1] and res < best_res:
-                best, best_res = half, res
+                best, best_res, best_arc = half, res, inner
     if best is None:
         return None
-    p_arc = np.vstack([arc, *_vertices_of(best)])
+    p_arc = np.vstack([best_arc, *_vertices_of(best)])
     return (*best, p_arc)
 
 
@@ -1006,9 +1035,57 @@ def _vertices_of(fit) -> np.ndarray:
     return np.array([[cx, cy] - a * u, [cx, cy] + a * u])
 
 
+#: share of a half ellipse's parameter range (10-degree bins) the drawing must cover
+HALF_COVER = 0.7
+
+
+def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
+    """The half ellipse with major axis ``p1 p2`` fitted on the drawing's centre-line
+    points (see :func:`halves_on_line_ends`) and those points, or ``None``."""
+    chord = p2 - p1
+    a = float(np.hypot(*chord)) / 2.0
+    if a < 1.0:
+        return None
+    mid = (p1 + p2) / 2.0
+    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    g = _to_frame(drawn, mid, angle)
+    off = np.abs(g[:, 1])
+    band = (np.abs(g[:, 0]) <= a + 2.0) & (off > 1.0) & (off <= a + 2.0)
+    if band.sum() < 8:
+        return None
+    side = float(np.sign(np.sign(g[band, 1]).sum()))
+    if side == 0.0:
+        return None
+    r = math.radians(angle)
+    normal = np.array([-math.sin(r), math.cos(r)])
+    if (away @ normal * side > 0).any():  # a line runs on into the bulge's side
+        return None
+    inner = band & (g[:, 1] * side > 0)
+    h = g[inner]
+    w = np.clip(1.0 - (h[:, 0] / a) ** 2, 0.0, None)
+    b = math.sqrt(float((h[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
+    if not 1.0 <= b <= a:
+        return None
+    t = np.degrees(np.arctan2(np.clip(h[:, 1] * side / b, 0.0, None), h[:, 0] / a))
+    bins = np.unique(np.minimum((t / 10.0).astype(int), 17))
+    if len(bins) < HALF_COVER * 18:
+        return None
+    return ((float(mid[0]), float(mid[1])), (a, b), angle), drawn[inner]
+
+
+#: share of a sector's arc that must lie on the bulge's side of a candidate major axis
+#: and within its span (:func:`_half_through`)
+HALF_INNER = 0.7
+
+
 def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
     """The half ellipse with major axis ``p1 p2`` fitting ``arc`` (see
-    :func:`halves_on_line_ends`), or ``None``."""
+    :func:`halves_on_line_ends`) and the part of ``arc`` it was fitted on, or ``None``.
+
+    The arc of a free fit can run on past the vertices along the side lines (its
+    extent grown by their support): only its part on the bulge's side of the chord and
+    within the chord's span is fitted, and that part must hold :data:`HALF_INNER` of it.
+    """
     chord = p2 - p1
     a = float(np.hypot(*chord)) / 2.0
     if a < 1.0:
@@ -1017,17 +1094,19 @@ def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndar
     angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
     g = _to_frame(arc, mid, angle)
     side = np.sign(np.median(g[:, 1]))
-    if (np.abs(g[:, 0]) <= a + 2.0).mean() < 0.9 or (np.sign(g[:, 1]) == side).mean() < 0.8:
+    inner = (np.abs(g[:, 0]) <= a + 2.0) & (np.sign(g[:, 1]) == side)
+    if inner.mean() < HALF_INNER:
         return None
     r = math.radians(angle)
     normal = np.array([-math.sin(r), math.cos(r)])
     if (away @ normal * side > 0).any():  # a line runs on into the arc's side
         return None
+    g = g[inner]
     w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
     b = math.sqrt(float((g[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
     if not 1.0 <= b <= a:
         return None
-    return (float(mid[0]), float(mid[1])), (a, b), angle
+    return ((float(mid[0]), float(mid[1])), (a, b), angle), arc[inner]
 
 
 def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
