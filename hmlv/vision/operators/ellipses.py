@@ -199,7 +199,12 @@ def _join_pieces(pieces, fits, residual_of, join_px: float,
     clusters = [q for q in pieces]
     cut = list(cut)
     res = [residual_of(q) for q in clusters]
-    whole = [_determined(q, fits) for q in clusters]
+    whole: list[bool | None] = [None] * len(clusters)   # _determined, when first asked
+
+    def determined(k: int) -> bool:
+        if whole[k] is None:
+            whole[k] = _determined(clusters[k], fits)
+        return bool(whole[k])
 
     def box(q: np.ndarray) -> tuple[float, float, float, float]:
         lo, hi = q.min(axis=0), q.max(axis=0)
@@ -218,7 +223,7 @@ def _join_pieces(pieces, fits, residual_of, join_px: float,
         if fits(joint, limit) is None:
             return np.inf
         r = residual_of(joint)
-        if whole[i] and whole[j] and r > JOIN_RATIO * max(res[i], res[j]) + 0.1:
+        if r > JOIN_RATIO * max(res[i], res[j]) + 0.1 and determined(i) and determined(j):
             return np.inf   # two curves each fixed by its own points: they must agree
         return r if r == r else np.inf   # a NaN residual is never the best join
 
@@ -246,7 +251,7 @@ def _join_pieces(pieces, fits, residual_of, join_px: float,
         table = table[keep][:, keep]
         clusters.append(joint)
         res.append(residual_of(joint))
-        whole.append(_determined(joint, fits))
+        whole.append(None)
         boxes = np.vstack([boxes[keep], box(joint)])
         m = len(clusters)
         grown = np.full((m, m), np.inf)
@@ -793,23 +798,28 @@ DIAMETER_COVER = 0.9
 DIAMETER_REACH = 0.75
 
 
-def _chord_cover(support: np.ndarray, centre: np.ndarray, u: np.ndarray, reach: float,
-                 offset_px: float = 0.0) -> float:
-    """Largest share on ``support`` of a chord ``centre + s n + t u``, ``|t| <= reach``,
-    over offsets ``s`` (whole pixels up to ``offset_px``) along the normal ``n``: the
-    centre line of a stroke drawn as its two edges (a filled drawing) lies between them."""
+def _chord_cover(support: np.ndarray, centre: np.ndarray, units: np.ndarray, reach: float,
+                 offset_px: float = 0.0) -> np.ndarray:
+    """For each unit direction ``u`` (rows of ``units``), the largest share on ``support``
+    of a chord ``centre + s n + t u``, ``|t| <= reach``, over offsets ``s`` (whole pixels
+    up to ``offset_px``) along the normal ``n``: the centre line of a stroke drawn as its
+    two edges (a filled drawing) lies between them."""
     n = max(8, math.ceil(2.0 * reach))
     t = np.linspace(-reach, reach, n)
-    normal = np.array([-u[1], u[0]])
+    units = np.asarray(units, dtype=np.float64).reshape(-1, 2)
+    normals = np.stack([-units[:, 1], units[:, 0]], axis=1)
+    offs = np.arange(-math.floor(offset_px), math.floor(offset_px) + 1, dtype=np.float64)
+    # [direction, offset, sample]
+    x = (centre[0] + offs[None, :, None] * normals[:, None, None, 0]
+         + t[None, None, :] * units[:, None, None, 0])
+    y = (centre[1] + offs[None, :, None] * normals[:, None, None, 1]
+         + t[None, None, :] * units[:, None, None, 1])
+    xi, yi = np.rint(x).astype(int), np.rint(y).astype(int)
     h, w = support.shape
-    best = 0.0
-    for off in np.arange(-math.floor(offset_px), math.floor(offset_px) + 1):
-        x = centre[0] + off * normal[0] + t * u[0]
-        y = centre[1] + off * normal[1] + t * u[1]
-        xi, yi = np.rint(x).astype(int), np.rint(y).astype(int)
-        inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
-        best = max(best, float(support[yi[inside], xi[inside]].astype(bool).sum() / n))
-    return best
+    inside = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h)
+    on = np.zeros(xi.shape, dtype=bool)
+    on[inside] = support[yi[inside], xi[inside]] > 0
+    return on.sum(axis=2).max(axis=1) / n
 
 
 def _drawn_diameter(support: np.ndarray, s: Sector, tol_px: float) -> np.ndarray | None:
@@ -818,9 +828,9 @@ def _drawn_diameter(support: np.ndarray, s: Sector, tol_px: float) -> np.ndarray
     centre = np.asarray(s.center, dtype=np.float64)
     reach = DIAMETER_REACH * min(s.axes)
     step = 2
-    units = [np.array([math.cos(math.radians(d)), math.sin(math.radians(d))])
-             for d in range(0, 180, step)]
-    covers = np.array([_chord_cover(support, centre, u, reach, tol_px) for u in units])
+    rad = np.radians(np.arange(0, 180, step))
+    units = np.stack([np.cos(rad), np.sin(rad)], axis=1)
+    covers = _chord_cover(support, centre, units, reach, tol_px)
     k = int(np.argmax(covers))
     if covers[k] < DIAMETER_COVER:
         return None
@@ -834,7 +844,7 @@ def _drawn_diameter(support: np.ndarray, s: Sector, tol_px: float) -> np.ndarray
     r = math.radians(step * (k + (hi - lo) / 2.0))
     best = np.array([math.cos(r), math.sin(r)])
     across = np.array([-best[1], best[0]])
-    if _chord_cover(support, centre, across, reach, tol_px) >= 0.5:
+    if _chord_cover(support, centre, across, reach, tol_px)[0] >= 0.5:
         return None
     return best
 
@@ -971,17 +981,16 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     ends = np.vstack([segs[:, :2], segs[:, 2:]])
     away = np.vstack([segs[:, 2:] - segs[:, :2], segs[:, :2] - segs[:, 2:]])
     owner = np.concatenate([np.arange(len(segs)), np.arange(len(segs))])
-    if ridge is not None:
-        ys, xs = np.nonzero(ridge)
-        ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
     out = []
     for sec in sectors:
         if not sec.full:
             drawn = None
             if ridge is not None:
                 r = 2.0 * sec.axes[0] + reach_px
-                box = np.abs(ridge_pts - np.asarray(sec.center)).max(axis=1) <= r
-                drawn = ridge_pts[box]
+                x0, y0 = (max(0, math.floor(c - r)) for c in sec.center)
+                x1, y1 = (math.ceil(c + r) + 1 for c in sec.center)
+                ys, xs = np.nonzero(ridge[y0:y1, x0:x1])
+                drawn = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
                 # the lines' own strokes are no part of the curve
                 for seg in segs:
                     if len(drawn):
@@ -1196,12 +1205,16 @@ def _transitions(code: np.ndarray) -> np.ndarray:
     return ((bits == 0) & (np.roll(bits, -1, axis=-1) == 1)).sum(axis=-1)
 
 
+#: :func:`_transitions` of every neighbour code
+_TRANSITIONS = _transitions(np.arange(256))
+
+
 def _thinning_tables() -> tuple[np.ndarray, np.ndarray]:
     codes = np.arange(256)
     bits = (codes[:, None] >> np.arange(8)) & 1
     p2, p4, p6, p8 = bits[:, 0], bits[:, 2], bits[:, 4], bits[:, 6]
     count = bits.sum(axis=1)
-    ok = (count >= 2) & (count <= 6) & (_transitions(codes) == 1)
+    ok = (count >= 2) & (count <= 6) & (_TRANSITIONS == 1)
     first = ok & (p2 * p4 * p6 == 0) & (p4 * p6 * p8 == 0)
     second = ok & (p2 * p4 * p8 == 0) & (p2 * p6 * p8 == 0)
     return first, second
@@ -1234,10 +1247,14 @@ def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
 def junctions(skeleton: np.ndarray) -> np.ndarray:
     """Branch points of a one-pixel skeleton (three or more branches leave them),
     ``int[k, 2]`` rows ``x, y``."""
-    code = _neighbour_code(skeleton)
-    branch = skeleton & (_transitions(code) >= 3)
-    ys, xs = np.nonzero(branch)
-    return np.stack([xs, ys], axis=1)
+    ys, xs = np.nonzero(skeleton)
+    if len(xs) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    y0, x0 = max(0, ys.min() - 1), max(0, xs.min() - 1)
+    box = skeleton[y0 : ys.max() + 2, x0 : xs.max() + 2]
+    code = _neighbour_code(box)
+    ys, xs = np.nonzero(box & (_TRANSITIONS[code] >= 3))
+    return np.stack([xs + x0, ys + y0], axis=1)
 
 
 def cut_at_junctions(mask: np.ndarray, *, grow_px: float = 1.5) -> np.ndarray:
