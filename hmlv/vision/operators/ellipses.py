@@ -414,12 +414,26 @@ def fit_sectors(
         ys, xs = np.nonzero(ridge & (mask > 0))  # not on erased lines: they bias the refit
         ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
 
+    # one fit and residual per point array (the same arrays are asked about several
+    # times: whole, as join candidates, in the main loop); arrays are kept alive so
+    # that their ids stay unique
+    memo: dict[int, tuple] = {}
+
+    def fit_of(pts: np.ndarray):
+        key = id(pts)
+        if key not in memo:
+            fit = _fit_points(pts)
+            ok = np.isfinite([*fit[1], *fit[0]]).all() and min(fit[1]) > 0
+            res = ellipse_residual(pts, *fit) if ok else np.inf
+            memo[key] = (pts, fit, res)
+        return memo[key][1], memo[key][2]
+
     def fits(pts: np.ndarray, limit: float | None = None):
-        center, (a, b), ang = _fit_points(pts)
+        (center, (a, b), ang), res = fit_of(pts)
         if not np.isfinite([a, b, *center]).all() or not (min_axis_px <= b and a <= max_axis_px):
             return None
         bound = max_residual_px + limit_rel * b if limit is None else limit
-        if ellipse_residual(pts, center, (a, b), ang) > bound:
+        if res > bound:
             return None
         if support is not None:
             start, end = arc_extent(pts, center, (a, b), ang, bin_deg=bin_deg)
@@ -428,10 +442,7 @@ def fit_sectors(
         return center, (a, b), ang
 
     def _residual_of(pts: np.ndarray) -> float:
-        center, axes, ang = _fit_points(pts)
-        if not np.isfinite([*axes, *center]).all() or min(axes) <= 0:
-            return np.inf
-        return ellipse_residual(pts, center, axes, ang)
+        return fit_of(pts)[1]
 
     # pieces of one curve (split where lines were erased) are joined when a joint fit holds
     least = max(5, min_points // 3)
@@ -742,7 +753,8 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
     ``support`` (the drawing's strokes), a diameter too short for the line finder counts
     as well: a chord through the centre lying on the drawing along
     :data:`DIAMETER_COVER` of its inner part (to :data:`DIAMETER_REACH` of the radius
-    on either side), while the chord across it is not (a filled or crossed disk).
+    on either side, shifted sideways by up to ``min(tol_px, max(2, 0.1 r))``), while the
+    chord across it is not (a filled or crossed disk).
 
     Parameters
     ----------
@@ -781,7 +793,7 @@ def split_at_diameters(sectors: list[Sector], segments: np.ndarray, *, tol_px: f
                 diameter = d[int(np.argmax(np.where(ok, length, -1.0)))]
         if diameter is None and support is not None and b >= round_ratio * a \
                 and s.extent >= full_deg:
-            diameter = _drawn_diameter(support, s, max(tol_px, 0.1 * (a + b) / 2))
+            diameter = _drawn_diameter(support, s, min(tol_px, max(2.0, 0.1 * (a + b) / 2)))
         if diameter is None:
             out.append(s)
             continue
@@ -1189,14 +1201,16 @@ def chord_segments(
 _NEIGHBOURS = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
 
 
+_CODE_KERNEL = np.zeros((3, 3), np.float32)
+for _k, (_dy, _dx) in enumerate(_NEIGHBOURS):
+    _CODE_KERNEL[1 + _dy, 1 + _dx] = 2.0**_k
+
+
 def _neighbour_code(img: np.ndarray) -> np.ndarray:
-    """Each pixel's 8 neighbours as bits (bit ``k`` for ``_NEIGHBOURS[k]``), ``int[h, w]``."""
-    p = np.pad(img.astype(np.uint8), 1)
-    h, w = img.shape
-    code = np.zeros((h, w), dtype=np.int32)
-    for k, (dy, dx) in enumerate(_NEIGHBOURS):
-        code |= p[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w].astype(np.int32) << k
-    return code
+    """Each pixel's 8 neighbours as bits (bit ``k`` for ``_NEIGHBOURS[k]``), ``uint8[h, w]``
+    (one correlation: the weights are the bits' values, the sum at most 255)."""
+    return cv2.filter2D(img.astype(np.uint8), cv2.CV_8U, _CODE_KERNEL,
+                        borderType=cv2.BORDER_CONSTANT)
 
 
 def _transitions(code: np.ndarray) -> np.ndarray:
