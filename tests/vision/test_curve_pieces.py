@@ -122,3 +122,18 @@ def test_a_far_off_fit_of_a_flat_bulge_is_refitted_on_the_drawing():
     # without the drawing, the fit's own arc is no guide to a half ellipse
     assert halves_on_line_ends([bad], lines, reach_px=24.0, max_residual_px=1.5,
                                max_residual_rel=0.05) == [bad]
+
+
+def test_a_line_running_on_along_the_axis_is_no_side_of_a_half_ellipse():
+    # a broken bottom arc: its left part drawn from the left side's end, its right part
+    # taken for a line that leaves the left part's end nearly along the axis those two
+    # ends would span; no half ellipse lies between them
+    drawing = _mask(lambda m: (cv2.line(m, (60, 40), (60, 150), 255, 5),
+                               cv2.ellipse(m, (100, 150), (40, 12), 0, 90, 180, 255, 5),
+                               cv2.line(m, (100, 162), (170, 150), 255, 5)),
+                    shape=(260, 320))
+    lines = np.array([[60.0, 40.0, 60.0, 150.0], [100.0, 162.0, 170.0, 150.0]])
+    arc = Sector((100.0, 150.0), (40.0, 12.0), 0.0, 90.0, 180.0, False)
+    out = halves_on_line_ends([arc], lines, reach_px=24.0, max_residual_px=1.5,
+                              max_residual_rel=0.05, ridge=ridge_map(drawing))
+    assert out == [arc]

@@ -958,7 +958,8 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     ellipse is poorly held along its chord (and a broken one fits only a piece), so its
     vertices miss the lines.  Each pair of ends of two different segments inside the
     sector's ellipse grown by ``reach_px`` (and its major axis doubled) is tried as the
-    major axis: the two segments must leave it on the side away from the arc, the arc must
+    major axis: the two segments must leave it on the side away from the arc, at
+    :data:`SIDE_MIN_DEG` or more, the arc must
     lie on one side of it and within its span, the least-squares minor semi-axis ``b``
     must be the shorter one, and the arc's RMS distance from that half ellipse at most
     ``max_residual_px + max_residual_rel * b``.  The best fitting pair's half ellipse
@@ -1056,6 +1057,18 @@ def _vertices_of(fit) -> np.ndarray:
     return np.array([[cx, cy] - a * u, [cx, cy] + a * u])
 
 
+#: the side lines leave a half ellipse's major axis at least this steeply (degrees): a
+#: line running on along the axis is a piece of the curve taken for a chord
+SIDE_MIN_DEG = 30.0
+
+
+def _along_chord(away: np.ndarray, normal: np.ndarray) -> bool:
+    """Whether a line leaves the chord at less than :data:`SIDE_MIN_DEG`."""
+    length = np.maximum(np.hypot(away[:, 0], away[:, 1]), 1e-12)
+    sine = np.abs(away @ normal) / length
+    return bool((sine < math.sin(math.radians(SIDE_MIN_DEG))).any())
+
+
 #: share of a half ellipse's parameter range (10-degree bins) the drawing must cover
 HALF_COVER = 0.7
 
@@ -1080,6 +1093,8 @@ def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np
     r = math.radians(angle)
     normal = np.array([-math.sin(r), math.cos(r)])
     if (away @ normal * side > 0).any():  # a line runs on into the bulge's side
+        return None
+    if _along_chord(away, normal):
         return None
     inner = band & (g[:, 1] * side > 0)
     h = g[inner]
@@ -1121,6 +1136,8 @@ def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndar
     r = math.radians(angle)
     normal = np.array([-math.sin(r), math.cos(r)])
     if (away @ normal * side > 0).any():  # a line runs on into the arc's side
+        return None
+    if _along_chord(away, normal):
         return None
     g = g[inner]
     w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
