@@ -1069,6 +1069,33 @@ def _along_chord(away: np.ndarray, normal: np.ndarray) -> bool:
     return bool((sine < math.sin(math.radians(SIDE_MIN_DEG))).any())
 
 
+def _chord_frame(p1: np.ndarray, p2: np.ndarray):
+    """``(a, mid, angle, normal)`` of the major axis ``p1 p2``, or ``None`` when shorter
+    than 2 px."""
+    chord = p2 - p1
+    a = float(np.hypot(*chord)) / 2.0
+    if a < 1.0:
+        return None
+    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    r = math.radians(angle)
+    return a, (p1 + p2) / 2.0, angle, np.array([-math.sin(r), math.cos(r)])
+
+
+def _sides_leave(away: np.ndarray, normal: np.ndarray, side: float) -> bool:
+    """Whether both lines leave the axis on the side away from the bulge, steeply."""
+    return not (away @ normal * side > 0).any() and not _along_chord(away, normal)
+
+
+def _half_axes(g: np.ndarray, a: float, mid: np.ndarray, angle: float):
+    """The half ellipse of major semi-axis ``a`` whose least-squares minor semi-axis fits
+    the points ``g`` (in the chord's frame), or ``None`` when that is not the shorter."""
+    w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
+    b = math.sqrt(float((g[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
+    if not 1.0 <= b <= a:
+        return None
+    return (float(mid[0]), float(mid[1])), (a, b), angle
+
+
 #: share of a half ellipse's parameter range (10-degree bins) the drawing must cover
 HALF_COVER = 0.7
 
@@ -1076,37 +1103,29 @@ HALF_COVER = 0.7
 def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
     """The half ellipse with major axis ``p1 p2`` fitted on the drawing's centre-line
     points (see :func:`halves_on_line_ends`) and those points, or ``None``."""
-    chord = p2 - p1
-    a = float(np.hypot(*chord)) / 2.0
-    if a < 1.0:
+    frame = _chord_frame(p1, p2)
+    if frame is None:
         return None
-    mid = (p1 + p2) / 2.0
-    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    a, mid, angle, normal = frame
     g = _to_frame(drawn, mid, angle)
     off = np.abs(g[:, 1])
     band = (np.abs(g[:, 0]) <= a + 2.0) & (off > 1.0) & (off <= a + 2.0)
     if band.sum() < 8:
         return None
     side = float(np.sign(np.sign(g[band, 1]).sum()))
-    if side == 0.0:
-        return None
-    r = math.radians(angle)
-    normal = np.array([-math.sin(r), math.cos(r)])
-    if (away @ normal * side > 0).any():  # a line runs on into the bulge's side
-        return None
-    if _along_chord(away, normal):
+    if side == 0.0 or not _sides_leave(away, normal, side):
         return None
     inner = band & (g[:, 1] * side > 0)
-    h = g[inner]
-    w = np.clip(1.0 - (h[:, 0] / a) ** 2, 0.0, None)
-    b = math.sqrt(float((h[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
-    if not 1.0 <= b <= a:
+    half = _half_axes(g[inner], a, mid, angle)
+    if half is None:
         return None
+    b = half[1][1]
+    h = g[inner]
     t = np.degrees(np.arctan2(np.clip(h[:, 1] * side / b, 0.0, None), h[:, 0] / a))
     bins = np.unique(np.minimum((t / 10.0).astype(int), 17))
     if len(bins) < HALF_COVER * 18:
         return None
-    return ((float(mid[0]), float(mid[1])), (a, b), angle), drawn[inner]
+    return half, drawn[inner]
 
 
 #: share of a sector's arc that must lie on the bulge's side of a candidate major axis
@@ -1122,29 +1141,17 @@ def _half_through(arc: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndar
     extent grown by their support): only its part on the bulge's side of the chord and
     within the chord's span is fitted, and that part must hold :data:`HALF_INNER` of it.
     """
-    chord = p2 - p1
-    a = float(np.hypot(*chord)) / 2.0
-    if a < 1.0:
+    frame = _chord_frame(p1, p2)
+    if frame is None:
         return None
-    mid = (p1 + p2) / 2.0
-    angle = math.degrees(math.atan2(chord[1], chord[0])) % 180.0
+    a, mid, angle, normal = frame
     g = _to_frame(arc, mid, angle)
     side = np.sign(np.median(g[:, 1]))
     inner = (np.abs(g[:, 0]) <= a + 2.0) & (np.sign(g[:, 1]) == side)
-    if inner.mean() < HALF_INNER:
+    if inner.mean() < HALF_INNER or not _sides_leave(away, normal, side):
         return None
-    r = math.radians(angle)
-    normal = np.array([-math.sin(r), math.cos(r)])
-    if (away @ normal * side > 0).any():  # a line runs on into the arc's side
-        return None
-    if _along_chord(away, normal):
-        return None
-    g = g[inner]
-    w = np.clip(1.0 - (g[:, 0] / a) ** 2, 0.0, None)
-    b = math.sqrt(float((g[:, 1] ** 2 * w).sum()) / max(float((w * w).sum()), 1e-12))
-    if not 1.0 <= b <= a:
-        return None
-    return ((float(mid[0]), float(mid[1])), (a, b), angle), arc[inner]
+    half = _half_axes(g[inner], a, mid, angle)
+    return None if half is None else (half, arc[inner])
 
 
 def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
