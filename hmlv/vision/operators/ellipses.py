@@ -350,8 +350,13 @@ def fit_sectors(
     Nearby parts are joined, best joint fit first, while the ellipse fitted to both
     together has an RMS residual of at most ``join_px`` plus 1.5 times the smaller
     residual of the two alone, so a curve cut into pieces (where lines touching it were
-    erased) gives one sector.  With ``split``, a part that no ellipse fits is split in
-    two by 2-means (twice at most), for curves that touch (wheels side by side).
+    erased) gives one sector.  With ``split``, a part that no ellipse fits whole is first
+    cut at its skeleton's junctions (:func:`cut_at_junctions`: wheels touching each other,
+    the body or their diameter), its pieces joined as above (two pieces that each cover
+    :data:`DETERMINED_DEG` of their own ellipse only when the joint fit is nearly as good,
+    :data:`JOIN_RATIO`) and fitted within ``max_residual_px`` alone (no allowance
+    relative to ``b``, which a straight stroke's end would pass); a piece that still fits
+    nothing is split in two by 2-means (twice at most).
 
     Parameters
     ----------
