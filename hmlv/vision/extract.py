@@ -327,7 +327,7 @@ def extract_layer0(
                             center_px=tol.same_center_px * view.zoom)
     if p.pipeline == "drawing":
         sectors = split_at_diameters(sectors, found.segments, tol_px=tol.meet_px * view.zoom,
-                                     round_ratio=tol.round_ratio)
+                                     round_ratio=tol.round_ratio, support=maps.closed)
     corners = corner_points(maps, found, p, view.zoom)
     textures = textures_of(clean, maps, found.band, p, view.zoom)
     return to_evidence(image_name, view, found.segments, sectors, corners, textures)
@@ -511,7 +511,7 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         ep = p.ellipses
         sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
                                       max_residual_px=ep.max_residual_px * zoom,
-                                      max_residual_rel=ep.max_residual_rel)
+                                      max_residual_rel=ep.max_residual_rel, ridge=maps.ridge)
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)
