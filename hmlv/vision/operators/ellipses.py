@@ -59,11 +59,18 @@ def erase_segments(
     return out
 
 
-def _to_frame(points: np.ndarray, center, angle: float) -> np.ndarray:
+def _frame_xy(points: np.ndarray, center, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two coordinates of :func:`_to_frame`, as separate contiguous arrays."""
     r = math.radians(angle)
     c, s = math.cos(r), math.sin(r)
-    d = points - np.asarray(center, dtype=float)
-    return np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
+    x = points[:, 0] - np.float64(center[0])
+    y = points[:, 1] - np.float64(center[1])
+    # y c - x s is -x s + y c exactly (negation and the order of two terms are exact)
+    return x * c + y * s, y * c - x * s
+
+
+def _to_frame(points: np.ndarray, center, angle: float) -> np.ndarray:
+    return np.stack(_frame_xy(points, center, angle), axis=1)
 
 
 def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
@@ -73,9 +80,9 @@ def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
     approximately ``|F| / |grad F|`` (exact to first order near the curve).
     """
     a, b = axes
-    f = _to_frame(np.asarray(points, dtype=float), center, angle)
-    value = (f[:, 0] / a) ** 2 + (f[:, 1] / b) ** 2 - 1.0
-    grad = np.hypot(2.0 * f[:, 0] / a**2, 2.0 * f[:, 1] / b**2)
+    u, v = _frame_xy(np.asarray(points, dtype=float), center, angle)
+    value = (u / a) ** 2 + (v / b) ** 2 - 1.0
+    grad = np.hypot(2.0 * u / a**2, 2.0 * v / b**2)
     d = np.abs(value) / np.maximum(grad, 1e-12)
     return float(np.sqrt(np.mean(d**2)))
 
@@ -164,8 +171,15 @@ def _ridge(mask: np.ndarray) -> np.ndarray:
 
 def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.ndarray:
     """Centre-line pixels of a binary map, ``float64[k, 2]`` (see :func:`centreline_groups`)."""
-    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
+    on = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
+    ys, xs = _flat_yx(on)
     return np.stack([xs, ys], axis=1).astype(np.float64)
+
+
+def _flat_yx(on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the true pixels of a 2-D map, in row-major order (as
+    ``np.nonzero``, from flat indices: several times faster)."""
+    return np.divmod(np.flatnonzero(on), on.shape[1])
 
 
 #: two pieces that each cover at least :data:`DETERMINED_DEG` of their own ellipse join
@@ -280,8 +294,15 @@ def centreline_groups(
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     if n <= 1:
         return []
-    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
-    lab = labels[ys, xs]
+    on = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
+    return _groups_of(labels, on, min_points)
+
+
+def _groups_of(labels: np.ndarray, on: np.ndarray, min_points: int) -> list[np.ndarray]:
+    """The groups of :func:`centreline_groups` from a labelled map and its centre line."""
+    flat = np.flatnonzero(on)
+    lab = labels.ravel()[flat]
+    ys, xs = np.divmod(flat, on.shape[1])
     order = np.argsort(lab, kind="stable")
     lab, xs, ys = lab[order], xs[order], ys[order]
     bounds = np.flatnonzero(np.diff(lab)) + 1
@@ -303,11 +324,11 @@ def _curve_pieces(mask: np.ndarray, min_points: int, ridge: np.ndarray | None,
     together again, and straight pieces, which no ellipse fits.  Returns the groups and
     which of them were cut.
     """
-    ridge = _ridge(mask) if ridge is None else ridge & (mask > 0)
+    ridge = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     if n <= 1:
         return [], []
-    groups = centreline_groups(mask, min_points=min_points, ridge=ridge)
+    groups = _groups_of(labels, ridge, min_points)
     keep, failed = [], np.zeros(n, dtype=bool)
     for g in groups:
         if fits(g) is not None:
@@ -416,7 +437,7 @@ def fit_sectors(
         support = cv2.dilate(ridge.astype(np.uint8), disk) > 0
         if support_mask is not None:
             support |= support_mask > 0
-        ys, xs = np.nonzero(ridge & (mask > 0))  # not on erased lines: they bias the refit
+        ys, xs = _flat_yx(np.logical_and(ridge, mask))  # not on erased lines: they bias the refit
         ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
 
     # one fit and residual per point array (the same arrays are asked about several
@@ -1007,7 +1028,7 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
                 r = 2.0 * sec.axes[0] + reach_px
                 x0, y0 = (max(0, math.floor(c - r)) for c in sec.center)
                 x1, y1 = (math.ceil(c + r) + 1 for c in sec.center)
-                ys, xs = np.nonzero(ridge[y0:y1, x0:x1])
+                ys, xs = _flat_yx(ridge[y0:y1, x0:x1])
                 drawn = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
                 # the lines' own strokes are no part of the curve
                 for seg in segs:
@@ -1201,8 +1222,14 @@ def chord_segments(
     out = np.zeros(len(segs), dtype=bool)
     if not pieces or len(support) == 0:
         return out
+    # all pieces' points in one array: one distance pass per segment, minimum per piece
+    flat = np.vstack(pieces)
+    starts = np.cumsum([0] + [len(q) for q in pieces[:-1]])
+    alone_of: dict[int, float | None] = {}   # a piece's own residual, fitted once
     for i, seg in enumerate(segs):
-        near = [q for q in pieces if _segment_distance(q, seg).min() <= reach_px]
+        closest = np.minimum.reduceat(_segment_distance(flat, seg), starts)
+        hits = np.flatnonzero(closest <= reach_px).tolist()
+        near = [pieces[k] for k in hits]
         if not near:
             continue
         own = support[_segment_distance(support, seg) <= strip_px]
@@ -1216,13 +1243,22 @@ def chord_segments(
             continue
         res = ellipse_residual(pts, center, axes, ang)
         alone = []
-        for q in near:
-            c, a, g = _fit_points(q)
-            if np.isfinite([*a, *c]).all() and min(a) > 0:
-                alone.append(ellipse_residual(q, c, a, g))
+        for k in hits:
+            if k not in alone_of:
+                alone_of[k] = _alone_residual(pieces[k])
+            if alone_of[k] is not None:
+                alone.append(alone_of[k])
         best = min(alone) if alone else max_residual_px
         out[i] = res <= max_residual_px and res <= join_px + 1.5 * best
     return out
+
+
+def _alone_residual(q: np.ndarray) -> float | None:
+    """Residual of a piece's own best fit (:func:`_fit_points`), ``None`` when degenerate."""
+    c, a, g = _fit_points(q)
+    if np.isfinite([*a, *c]).all() and min(a) > 0:
+        return ellipse_residual(q, c, a, g)
+    return None
 
 
 # -- curve pieces between junctions ---------------------------------------------------
@@ -1268,7 +1304,7 @@ _THIN_FIRST, _THIN_SECOND = _thinning_tables()
 
 def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
     """One-pixel skeleton of a binary map by Zhang-Suen thinning, ``bool[h, w]``."""
-    ys, xs = np.nonzero(mask)
+    ys, xs = _flat_yx(mask)
     if len(xs) == 0:
         return np.zeros(mask.shape, dtype=bool)
     y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
@@ -1290,13 +1326,13 @@ def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
 def junctions(skeleton: np.ndarray) -> np.ndarray:
     """Branch points of a one-pixel skeleton (three or more branches leave them),
     ``int[k, 2]`` rows ``x, y``."""
-    ys, xs = np.nonzero(skeleton)
+    ys, xs = _flat_yx(skeleton)
     if len(xs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     y0, x0 = max(0, ys.min() - 1), max(0, xs.min() - 1)
     box = skeleton[y0 : ys.max() + 2, x0 : xs.max() + 2]
     code = _neighbour_code(box)
-    ys, xs = np.nonzero(box & (_TRANSITIONS[code] >= 3))
+    ys, xs = _flat_yx(box & (_TRANSITIONS[code] >= 3))
     return np.stack([xs + x0, ys + y0], axis=1)
 
 
