@@ -291,18 +291,38 @@ def centreline_groups(
     list of ndarray
         ``float64[k, 2]`` point arrays (``x, y``), one per part with ``k >= min_points``.
     """
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    n, labels, box = _labels(mask)
     if n <= 1:
         return []
-    on = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
-    return _groups_of(labels, on, min_points)
+    on = _ridge(mask)[box] if ridge is None else np.logical_and(ridge[box], mask[box])
+    return _groups_of(labels, on, box, min_points)
 
 
-def _groups_of(labels: np.ndarray, on: np.ndarray, min_points: int) -> list[np.ndarray]:
-    """The groups of :func:`centreline_groups` from a labelled map and its centre line."""
+def _labels(mask: np.ndarray) -> tuple[int, np.ndarray | None, tuple[slice, slice]]:
+    """``cv2.connectedComponents`` (8-connected) of a map's bounding box of true pixels:
+    ``(n, labels of the box, box)``; ``n`` is 1 and the labels ``None`` on an empty map.
+
+    The box starts on even rows and columns: OpenCV labels the parts in the order of the
+    2 x 2 blocks it scans, so the labels in the box are those of the whole map (at a
+    fraction of the cost on a sparse map).
+    """
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
+        return 1, None, (slice(0, 0), slice(0, 0))
+    box = (slice(y & ~1, y + h), slice(x & ~1, x + w))
+    n, labels = cv2.connectedComponents(mask[box], connectivity=8)
+    return n, labels, box
+
+
+def _groups_of(labels: np.ndarray, on: np.ndarray, box: tuple[slice, slice],
+               min_points: int) -> list[np.ndarray]:
+    """The groups of :func:`centreline_groups` from the labels and centre line of a map's
+    box (:func:`_labels`)."""
     flat = np.flatnonzero(on)
     lab = labels.ravel()[flat]
     ys, xs = np.divmod(flat, on.shape[1])
+    ys += box[0].start
+    xs += box[1].start
     order = np.argsort(lab, kind="stable")
     lab, xs, ys = lab[order], xs[order], ys[order]
     bounds = np.flatnonzero(np.diff(lab)) + 1
@@ -325,21 +345,22 @@ def _curve_pieces(mask: np.ndarray, min_points: int, ridge: np.ndarray | None,
     which of them were cut.
     """
     ridge = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    n, labels, box = _labels(mask)
     if n <= 1:
         return [], []
-    groups = _groups_of(labels, ridge, min_points)
+    groups = _groups_of(labels, ridge[box], box, min_points)
     keep, failed = [], np.zeros(n, dtype=bool)
     for g in groups:
         if fits(g) is not None:
             keep.append(g)
         else:
-            x, y = int(g[0, 0]), int(g[0, 1])
+            x, y = int(g[0, 0]) - box[1].start, int(g[0, 1]) - box[0].start
             failed[labels[y, x]] = True
     failed[0] = False
     cut = [False] * len(keep)
     if failed.any():
-        part = np.where(failed[labels], mask, 0).astype(np.uint8)
+        part = np.zeros(mask.shape, np.uint8)
+        part[box] = np.where(failed[labels], mask[box], 0)
         more = centreline_groups(cut_at_junctions(part), min_points=min_points, ridge=ridge)
         keep += more
         cut += [True] * len(more)
