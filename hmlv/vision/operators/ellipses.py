@@ -79,12 +79,39 @@ def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
     With ``F = (x'/a)^2 + (y'/b)^2 - 1`` in the ellipse's frame, a point's distance is
     approximately ``|F| / |grad F|`` (exact to first order near the curve).
     """
+    pts = np.asarray(points, dtype=float)
+    if len(pts) == 0:
+        return math.nan
+    return _residual_xy(pts[:, 0], pts[:, 1], center, axes, angle)
+
+
+def _residual_xy(x: np.ndarray, y: np.ndarray, center, axes, angle: float) -> float:
+    """:func:`ellipse_residual` of the points ``x, y`` (``float64``, at least one), with
+    in-place steps: the same operations in the same order, so the same bits."""
     a, b = axes
-    u, v = _frame_xy(np.asarray(points, dtype=float), center, angle)
-    value = (u / a) ** 2 + (v / b) ** 2 - 1.0
-    grad = np.hypot(2.0 * u / a**2, 2.0 * v / b**2)
-    d = np.abs(value) / np.maximum(grad, 1e-12)
-    return float(np.sqrt(np.mean(d**2)))
+    r = math.radians(angle)
+    c, s = math.cos(r), math.sin(r)
+    dx = x - np.float64(center[0])
+    dy = y - np.float64(center[1])
+    u = dx * c
+    u += dy * s
+    v = dy * c
+    v -= dx * s   # -dx s + dy c
+    value = u / a
+    value *= value
+    w = v / b
+    w *= w
+    value += w
+    value -= 1.0
+    u *= 2.0
+    u /= a**2
+    v *= 2.0
+    v /= b**2
+    grad = np.hypot(u, v, out=u)
+    np.maximum(grad, 1e-12, out=grad)
+    value /= grad   # |value| / grad squared below: the sign cannot matter
+    value *= value
+    return math.sqrt(float(np.add.reduce(value)) / len(value))
 
 
 def arc_extent(
@@ -138,6 +165,8 @@ def _fit_points(points: np.ndarray):
     points is kept.
     """
     pts = points.astype(np.float32)
+    xs = np.ascontiguousarray(points[:, 0], dtype=np.float64)
+    ys = np.ascontiguousarray(points[:, 1], dtype=np.float64)
     best, best_res = None, np.inf
     for method in (cv2.fitEllipseAMS, cv2.fitEllipseDirect, cv2.fitEllipse):
         try:
@@ -148,10 +177,10 @@ def _fit_points(points: np.ndarray):
         if a < b:
             a, b = b, a
             ang += 90.0
-        if not np.isfinite([a, b, cx, cy]).all() or b <= 0:
+        if not all(math.isfinite(q) for q in (a, b, cx, cy)) or b <= 0:
             continue
         fit = ((float(cx), float(cy)), (float(a), float(b)), float(ang % 180.0))
-        res = ellipse_residual(points, *fit)
+        res = _residual_xy(xs, ys, *fit)
         if res < best_res:
             best, best_res = fit, res
     if best is None:
@@ -1246,7 +1275,6 @@ def chord_segments(
     # all pieces' points in one array: one distance pass per segment, minimum per piece
     flat = np.vstack(pieces)
     starts = np.cumsum([0] + [len(q) for q in pieces[:-1]])
-    alone_of: dict[int, float | None] = {}   # a piece's own residual, fitted once
     for i, seg in enumerate(segs):
         closest = np.minimum.reduceat(_segment_distance(flat, seg), starts)
         hits = np.flatnonzero(closest <= reach_px).tolist()
@@ -1263,23 +1291,17 @@ def chord_segments(
         if min(axes) < min_axis_px or max(axes) > max_axis_px:
             continue
         res = ellipse_residual(pts, center, axes, ang)
+        # each neighbour fitted anew for every segment: on nearly straight points
+        # cv2.fitEllipse draws on OpenCV's global random generator, so the number and
+        # order of the fits are part of the result
         alone = []
-        for k in hits:
-            if k not in alone_of:
-                alone_of[k] = _alone_residual(pieces[k])
-            if alone_of[k] is not None:
-                alone.append(alone_of[k])
+        for q in near:
+            c, a, g = _fit_points(q)
+            if np.isfinite([*a, *c]).all() and min(a) > 0:
+                alone.append(ellipse_residual(q, c, a, g))
         best = min(alone) if alone else max_residual_px
         out[i] = res <= max_residual_px and res <= join_px + 1.5 * best
     return out
-
-
-def _alone_residual(q: np.ndarray) -> float | None:
-    """Residual of a piece's own best fit (:func:`_fit_points`), ``None`` when degenerate."""
-    c, a, g = _fit_points(q)
-    if np.isfinite([*a, *c]).all() and min(a) > 0:
-        return ellipse_residual(q, c, a, g)
-    return None
 
 
 # -- curve pieces between junctions ---------------------------------------------------
