@@ -1351,7 +1351,13 @@ def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
     if len(xs) == 0:
         return np.zeros(mask.shape, dtype=bool)
     y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
-    img = mask[y0:y1, x0:x1] > 0
+    out = np.zeros(mask.shape, dtype=bool)
+    out[y0:y1, x0:x1] = _thin_box(mask[y0:y1, x0:x1] > 0, max_iterations)
+    return out
+
+
+def _thin_box(img: np.ndarray, max_iterations: int = 64) -> np.ndarray:
+    """:func:`thin` of a ``bool`` map (its box of true pixels, or any larger one)."""
     for _ in range(max_iterations):
         changed = False
         for table in (_THIN_FIRST, _THIN_SECOND):
@@ -1361,9 +1367,7 @@ def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
                 changed = True
         if not changed:
             break
-    out = np.zeros(mask.shape, dtype=bool)
-    out[y0:y1, x0:x1] = img
-    return out
+    return img
 
 
 def junctions(skeleton: np.ndarray) -> np.ndarray:
@@ -1384,12 +1388,22 @@ def cut_at_junctions(mask: np.ndarray, *, grow_px: float = 1.5) -> np.ndarray:
     (:func:`thin`, :func:`junctions`), so that strokes meeting there fall apart into
     the pieces between junctions.  A disk's radius is the stroke's half width there (the
     distance to the background) plus ``grow_px``."""
-    skeleton = thin(mask)
-    points = junctions(skeleton)
     out = mask.copy()
-    if len(points) == 0:
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
         return out
-    dist = cv2.distanceTransform(mask, distanceType=cv2.DIST_L2, maskSize=3)
-    for x, y in points.tolist():
-        cv2.circle(out, (x, y), int(math.ceil(dist[y, x] + grow_px)), 0, thickness=-1)
+    # all on the box of the map's pixels: the neighbour codes of the skeleton's pixels
+    # (zero beyond the box) are those of the whole map
+    skeleton = _thin_box(mask[y : y + h, x : x + w] > 0)
+    ys, xs = _flat_yx(skeleton & (_TRANSITIONS[_neighbour_code(skeleton)] >= 3))
+    if len(xs) == 0:
+        return out
+    # the distance transform on the box grown by a background pixel (or the image's
+    # edge) on each side: every path to the background crosses that ring
+    y0, x0 = max(0, y - 1), max(0, x - 1)
+    dist = cv2.distanceTransform(mask[y0 : y + h + 1, x0 : x + w + 1],
+                                 distanceType=cv2.DIST_L2, maskSize=3)
+    for px, py in zip((xs + x).tolist(), (ys + y).tolist(), strict=True):
+        r = int(math.ceil(dist[py - y0, px - x0] + grow_px))
+        cv2.circle(out, (px, py), r, 0, thickness=-1)
     return out
