@@ -59,11 +59,18 @@ def erase_segments(
     return out
 
 
-def _to_frame(points: np.ndarray, center, angle: float) -> np.ndarray:
+def _frame_xy(points: np.ndarray, center, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two coordinates of :func:`_to_frame`, as separate contiguous arrays."""
     r = math.radians(angle)
     c, s = math.cos(r), math.sin(r)
-    d = points - np.asarray(center, dtype=float)
-    return np.stack([d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c], axis=1)
+    x = points[:, 0] - np.float64(center[0])
+    y = points[:, 1] - np.float64(center[1])
+    # y c - x s is -x s + y c exactly (negation and the order of two terms are exact)
+    return x * c + y * s, y * c - x * s
+
+
+def _to_frame(points: np.ndarray, center, angle: float) -> np.ndarray:
+    return np.stack(_frame_xy(points, center, angle), axis=1)
 
 
 def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
@@ -72,12 +79,39 @@ def ellipse_residual(points: np.ndarray, center, axes, angle: float) -> float:
     With ``F = (x'/a)^2 + (y'/b)^2 - 1`` in the ellipse's frame, a point's distance is
     approximately ``|F| / |grad F|`` (exact to first order near the curve).
     """
+    pts = np.asarray(points, dtype=float)
+    if len(pts) == 0:
+        return math.nan
+    return _residual_xy(pts[:, 0], pts[:, 1], center, axes, angle)
+
+
+def _residual_xy(x: np.ndarray, y: np.ndarray, center, axes, angle: float) -> float:
+    """:func:`ellipse_residual` of the points ``x, y`` (``float64``, at least one), with
+    in-place steps: the same operations in the same order, so the same bits."""
     a, b = axes
-    f = _to_frame(np.asarray(points, dtype=float), center, angle)
-    value = (f[:, 0] / a) ** 2 + (f[:, 1] / b) ** 2 - 1.0
-    grad = np.hypot(2.0 * f[:, 0] / a**2, 2.0 * f[:, 1] / b**2)
-    d = np.abs(value) / np.maximum(grad, 1e-12)
-    return float(np.sqrt(np.mean(d**2)))
+    r = math.radians(angle)
+    c, s = math.cos(r), math.sin(r)
+    dx = x - np.float64(center[0])
+    dy = y - np.float64(center[1])
+    u = dx * c
+    u += dy * s
+    v = dy * c
+    v -= dx * s   # -dx s + dy c
+    value = u / a
+    value *= value
+    w = v / b
+    w *= w
+    value += w
+    value -= 1.0
+    u *= 2.0
+    u /= a**2
+    v *= 2.0
+    v /= b**2
+    grad = np.hypot(u, v, out=u)
+    np.maximum(grad, 1e-12, out=grad)
+    value /= grad   # |value| / grad squared below: the sign cannot matter
+    value *= value
+    return math.sqrt(float(np.add.reduce(value)) / len(value))
 
 
 def arc_extent(
@@ -131,6 +165,8 @@ def _fit_points(points: np.ndarray):
     points is kept.
     """
     pts = points.astype(np.float32)
+    xs = np.ascontiguousarray(points[:, 0], dtype=np.float64)
+    ys = np.ascontiguousarray(points[:, 1], dtype=np.float64)
     best, best_res = None, np.inf
     for method in (cv2.fitEllipseAMS, cv2.fitEllipseDirect, cv2.fitEllipse):
         try:
@@ -141,10 +177,10 @@ def _fit_points(points: np.ndarray):
         if a < b:
             a, b = b, a
             ang += 90.0
-        if not np.isfinite([a, b, cx, cy]).all() or b <= 0:
+        if not all(math.isfinite(q) for q in (a, b, cx, cy)) or b <= 0:
             continue
         fit = ((float(cx), float(cy)), (float(a), float(b)), float(ang % 180.0))
-        res = ellipse_residual(points, *fit)
+        res = _residual_xy(xs, ys, *fit)
         if res < best_res:
             best, best_res = fit, res
     if best is None:
@@ -164,8 +200,15 @@ def _ridge(mask: np.ndarray) -> np.ndarray:
 
 def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.ndarray:
     """Centre-line pixels of a binary map, ``float64[k, 2]`` (see :func:`centreline_groups`)."""
-    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
+    on = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
+    ys, xs = _flat_yx(on)
     return np.stack([xs, ys], axis=1).astype(np.float64)
+
+
+def _flat_yx(on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the true pixels of a 2-D map, in row-major order (as
+    ``np.nonzero``, from flat indices: several times faster)."""
+    return np.divmod(np.flatnonzero(on), on.shape[1])
 
 
 #: two pieces that each cover at least :data:`DETERMINED_DEG` of their own ellipse join
@@ -277,11 +320,38 @@ def centreline_groups(
     list of ndarray
         ``float64[k, 2]`` point arrays (``x, y``), one per part with ``k >= min_points``.
     """
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    n, labels, box = _labels(mask)
     if n <= 1:
         return []
-    ys, xs = np.nonzero(_ridge(mask) if ridge is None else ridge & (mask > 0))
-    lab = labels[ys, xs]
+    on = _ridge(mask)[box] if ridge is None else np.logical_and(ridge[box], mask[box])
+    return _groups_of(labels, on, box, min_points)
+
+
+def _labels(mask: np.ndarray) -> tuple[int, np.ndarray | None, tuple[slice, slice]]:
+    """``cv2.connectedComponents`` (8-connected) of a map's bounding box of true pixels:
+    ``(n, labels of the box, box)``; ``n`` is 1 and the labels ``None`` on an empty map.
+
+    The box starts on even rows and columns: OpenCV labels the parts in the order of the
+    2 x 2 blocks it scans, so the labels in the box are those of the whole map (at a
+    fraction of the cost on a sparse map).
+    """
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
+        return 1, None, (slice(0, 0), slice(0, 0))
+    box = (slice(y & ~1, y + h), slice(x & ~1, x + w))
+    n, labels = cv2.connectedComponents(mask[box], connectivity=8)
+    return n, labels, box
+
+
+def _groups_of(labels: np.ndarray, on: np.ndarray, box: tuple[slice, slice],
+               min_points: int) -> list[np.ndarray]:
+    """The groups of :func:`centreline_groups` from the labels and centre line of a map's
+    box (:func:`_labels`)."""
+    flat = np.flatnonzero(on)
+    lab = labels.ravel()[flat]
+    ys, xs = np.divmod(flat, on.shape[1])
+    ys += box[0].start
+    xs += box[1].start
     order = np.argsort(lab, kind="stable")
     lab, xs, ys = lab[order], xs[order], ys[order]
     bounds = np.flatnonzero(np.diff(lab)) + 1
@@ -303,22 +373,23 @@ def _curve_pieces(mask: np.ndarray, min_points: int, ridge: np.ndarray | None,
     together again, and straight pieces, which no ellipse fits.  Returns the groups and
     which of them were cut.
     """
-    ridge = _ridge(mask) if ridge is None else ridge & (mask > 0)
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    ridge = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
+    n, labels, box = _labels(mask)
     if n <= 1:
         return [], []
-    groups = centreline_groups(mask, min_points=min_points, ridge=ridge)
+    groups = _groups_of(labels, ridge[box], box, min_points)
     keep, failed = [], np.zeros(n, dtype=bool)
     for g in groups:
         if fits(g) is not None:
             keep.append(g)
         else:
-            x, y = int(g[0, 0]), int(g[0, 1])
+            x, y = int(g[0, 0]) - box[1].start, int(g[0, 1]) - box[0].start
             failed[labels[y, x]] = True
     failed[0] = False
     cut = [False] * len(keep)
     if failed.any():
-        part = np.where(failed[labels], mask, 0).astype(np.uint8)
+        part = np.zeros(mask.shape, np.uint8)
+        part[box] = np.where(failed[labels], mask[box], 0)
         more = centreline_groups(cut_at_junctions(part), min_points=min_points, ridge=ridge)
         keep += more
         cut += [True] * len(more)
@@ -416,7 +487,7 @@ def fit_sectors(
         support = cv2.dilate(ridge.astype(np.uint8), disk) > 0
         if support_mask is not None:
             support |= support_mask > 0
-        ys, xs = np.nonzero(ridge & (mask > 0))  # not on erased lines: they bias the refit
+        ys, xs = _flat_yx(np.logical_and(ridge, mask))  # not on erased lines: they bias the refit
         ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
 
     # one fit and residual per point array (the same arrays are asked about several
@@ -1007,7 +1078,7 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
                 r = 2.0 * sec.axes[0] + reach_px
                 x0, y0 = (max(0, math.floor(c - r)) for c in sec.center)
                 x1, y1 = (math.ceil(c + r) + 1 for c in sec.center)
-                ys, xs = np.nonzero(ridge[y0:y1, x0:x1])
+                ys, xs = _flat_yx(ridge[y0:y1, x0:x1])
                 drawn = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
                 # the lines' own strokes are no part of the curve
                 for seg in segs:
@@ -1201,8 +1272,13 @@ def chord_segments(
     out = np.zeros(len(segs), dtype=bool)
     if not pieces or len(support) == 0:
         return out
+    # all pieces' points in one array: one distance pass per segment, minimum per piece
+    flat = np.vstack(pieces)
+    starts = np.cumsum([0] + [len(q) for q in pieces[:-1]])
     for i, seg in enumerate(segs):
-        near = [q for q in pieces if _segment_distance(q, seg).min() <= reach_px]
+        closest = np.minimum.reduceat(_segment_distance(flat, seg), starts)
+        hits = np.flatnonzero(closest <= reach_px).tolist()
+        near = [pieces[k] for k in hits]
         if not near:
             continue
         own = support[_segment_distance(support, seg) <= strip_px]
@@ -1215,6 +1291,9 @@ def chord_segments(
         if min(axes) < min_axis_px or max(axes) > max_axis_px:
             continue
         res = ellipse_residual(pts, center, axes, ang)
+        # each neighbour fitted anew for every segment: on nearly straight points
+        # cv2.fitEllipse draws on OpenCV's global random generator, so the number and
+        # order of the fits are part of the result
         alone = []
         for q in near:
             c, a, g = _fit_points(q)
@@ -1268,11 +1347,17 @@ _THIN_FIRST, _THIN_SECOND = _thinning_tables()
 
 def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
     """One-pixel skeleton of a binary map by Zhang-Suen thinning, ``bool[h, w]``."""
-    ys, xs = np.nonzero(mask)
+    ys, xs = _flat_yx(mask)
     if len(xs) == 0:
         return np.zeros(mask.shape, dtype=bool)
     y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
-    img = mask[y0:y1, x0:x1] > 0
+    out = np.zeros(mask.shape, dtype=bool)
+    out[y0:y1, x0:x1] = _thin_box(mask[y0:y1, x0:x1] > 0, max_iterations)
+    return out
+
+
+def _thin_box(img: np.ndarray, max_iterations: int = 64) -> np.ndarray:
+    """:func:`thin` of a ``bool`` map (its box of true pixels, or any larger one)."""
     for _ in range(max_iterations):
         changed = False
         for table in (_THIN_FIRST, _THIN_SECOND):
@@ -1282,21 +1367,19 @@ def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
                 changed = True
         if not changed:
             break
-    out = np.zeros(mask.shape, dtype=bool)
-    out[y0:y1, x0:x1] = img
-    return out
+    return img
 
 
 def junctions(skeleton: np.ndarray) -> np.ndarray:
     """Branch points of a one-pixel skeleton (three or more branches leave them),
     ``int[k, 2]`` rows ``x, y``."""
-    ys, xs = np.nonzero(skeleton)
+    ys, xs = _flat_yx(skeleton)
     if len(xs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     y0, x0 = max(0, ys.min() - 1), max(0, xs.min() - 1)
     box = skeleton[y0 : ys.max() + 2, x0 : xs.max() + 2]
     code = _neighbour_code(box)
-    ys, xs = np.nonzero(box & (_TRANSITIONS[code] >= 3))
+    ys, xs = _flat_yx(box & (_TRANSITIONS[code] >= 3))
     return np.stack([xs + x0, ys + y0], axis=1)
 
 
@@ -1305,12 +1388,22 @@ def cut_at_junctions(mask: np.ndarray, *, grow_px: float = 1.5) -> np.ndarray:
     (:func:`thin`, :func:`junctions`), so that strokes meeting there fall apart into
     the pieces between junctions.  A disk's radius is the stroke's half width there (the
     distance to the background) plus ``grow_px``."""
-    skeleton = thin(mask)
-    points = junctions(skeleton)
     out = mask.copy()
-    if len(points) == 0:
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
         return out
-    dist = cv2.distanceTransform(mask, distanceType=cv2.DIST_L2, maskSize=3)
-    for x, y in points.tolist():
-        cv2.circle(out, (x, y), int(math.ceil(dist[y, x] + grow_px)), 0, thickness=-1)
+    # all on the box of the map's pixels: the neighbour codes of the skeleton's pixels
+    # (zero beyond the box) are those of the whole map
+    skeleton = _thin_box(mask[y : y + h, x : x + w] > 0)
+    ys, xs = _flat_yx(skeleton & (_TRANSITIONS[_neighbour_code(skeleton)] >= 3))
+    if len(xs) == 0:
+        return out
+    # the distance transform on the box grown by a background pixel (or the image's
+    # edge) on each side: every path to the background crosses that ring
+    y0, x0 = max(0, y - 1), max(0, x - 1)
+    dist = cv2.distanceTransform(mask[y0 : y + h + 1, x0 : x + w + 1],
+                                 distanceType=cv2.DIST_L2, maskSize=3)
+    for px, py in zip((xs + x).tolist(), (ys + y).tolist(), strict=True):
+        r = int(math.ceil(dist[py - y0, px - x0] + grow_px))
+        cv2.circle(out, (px, py), r, 0, thickness=-1)
     return out
