@@ -13,6 +13,7 @@ evidence.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ from hmlv.ground.memory import MemoryGuard
 from hmlv.ground.model import BUILTIN_PREDICATES, Clause, CompiledModel, Const, Literal, Var
 from hmlv.ground.worlds import BLOCKED, FALSE, TRUE, UNKNOWN, World
 
-__all__ = ["ClauseGroundings", "ground_clause"]
+__all__ = ["ClauseGroundings", "ground_clause", "is_ground_unit", "ground_unit_code"]
 
 
 @dataclass
@@ -46,15 +47,34 @@ def _vars_of(literal: Literal) -> set[int]:
 
 
 def _local_ids(literal: Literal, shape: tuple[int, ...], bound: Bindings, n: int) -> np.ndarray:
+    """Local (row-major) atom ids of ``literal`` on the bound rows.
+
+    The same ids as ``np.ravel_multi_index`` (the arguments are in range), by
+    Horner's rule on one int64 array with the constants folded into a scalar.
+    """
     if not shape:
         return np.zeros(n, dtype=np.int64)
-    cols = []
-    for arg in literal.args:
-        if isinstance(arg, Var):
-            cols.append(bound[arg.index])
+    if math.prod(shape) >= 2 ** 62:
+        cols = [bound[arg.index] if isinstance(arg, Var) else np.full(n, arg.index, dtype=np.int64)
+                for arg in literal.args]
+        return np.ravel_multi_index(tuple(cols), shape).astype(np.int64, copy=False)
+    ids = None
+    const = 0
+    for arg, size in zip(literal.args, shape, strict=True):
+        const *= size
+        if ids is not None:
+            ids *= size
+        if not isinstance(arg, Var):
+            const += arg.index
+        elif ids is None:
+            ids = bound[arg.index].astype(np.int64, copy=True)
         else:
-            cols.append(np.full(n, arg.index, dtype=np.int64))
-    return np.ravel_multi_index(tuple(cols), shape).astype(np.int64, copy=False)
+            ids += bound[arg.index]
+    if ids is None:
+        return np.full(n, const, dtype=np.int64)
+    if const:
+        ids += const
+    return ids
 
 
 def _satisfied(model: CompiledModel, world: World, literal: Literal, bound: Bindings,
@@ -115,6 +135,34 @@ def _driver_table(world: World, literal: Literal) -> Bindings | None:
         return {} if not keep.any() else None
     return {v: np.ascontiguousarray(cols[pos][keep]).astype(np.int64, copy=False)
             for v, pos in first.items()}
+
+
+def is_ground_unit(clause: Clause) -> bool:
+    """Whether ``clause`` is one predicate literal on constants (a soft-evidence unit)."""
+    return (not clause.var_types and len(clause.literals) == 1
+            and clause.literals[0].predicate not in BUILTIN_PREDICATES)
+
+
+def ground_unit_code(model: CompiledModel, world: World, clause: Clause) -> int | None:
+    """:func:`ground_clause` of a clause for which :func:`is_ground_unit` holds, without arrays.
+
+    ``None``: the evidence satisfies it (no candidate); ``-1``: the evidence
+    makes it false (one violated candidate); otherwise the literal code of its
+    one unsettled grounding.
+    """
+    lit = clause.literals[0]
+    pt = world.truth(lit)
+    local = 0
+    for arg, size in zip(lit.args, pt.shape, strict=True):
+        local = local * size + arg.index
+    state = int(pt.values(np.array([local], dtype=np.int64))[0])
+    satisfied = state == TRUE if lit.positive else state in (FALSE, BLOCKED)
+    if satisfied:
+        return None
+    if state != UNKNOWN:
+        return -1
+    p = _pred_index(model, lit.predicate)
+    return 2 * (local + int(world.atoms.offsets[p])) + (0 if lit.positive else 1)
 
 
 def ground_clause(model: CompiledModel, world: World, clause: Clause, guard: MemoryGuard,

@@ -27,7 +27,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from hmlv.errors import UnknownConstantError, UnknownPredicateError, did_you_mean
-from hmlv.ground.clause_grounding import ground_clause
+from hmlv.ground.clause_grounding import ground_clause, ground_unit_code, is_ground_unit
 from hmlv.ground.memory import MemoryGuard
 from hmlv.ground.model import CompiledModel, Evidence
 from hmlv.ground.network import GroundNetwork
@@ -287,9 +287,43 @@ def ground(model: CompiledModel, evidence: Evidence, *,
     source_chunks: list[np.ndarray] = []
     n_candidates = 0
     hard_violated = 0
+    # ground unit clauses (soft evidence) are grounded without arrays; their rows
+    # wait here and go in as one chunk, in clause order, before the next chunk
+    units: tuple[list[int], list[float], list[bool], list[int]] = ([], [], [], [])
+
+    def flush_units() -> None:
+        if units[0]:
+            code_chunks.append(np.array(units[0], dtype=np.int64))
+            len_chunks.append(np.ones(len(units[0]), dtype=np.int64))
+            weight_chunks.append(np.array(units[1], dtype=np.float64))
+            hard_chunks.append(np.array(units[2], dtype=bool))
+            source_chunks.append(np.array(units[3], dtype=np.int32))
+            for part in units:
+                part.clear()
+
     for ci, clause in enumerate(model.clauses):
         if not clause.literals or (clause.weight == 0 and not clause.hard):
             continue
+        if is_ground_unit(clause):
+            code = ground_unit_code(model, world, clause)
+            if code is None:
+                continue
+            n_candidates += 1
+            if code < 0:
+                hard_violated += int(clause.hard)
+                continue
+            weight = float(clause.weight)
+            if not clause.hard and code & 1:
+                # soft negative unit clause -> positive literal, negated weight
+                code -= 1
+                weight = -weight
+            guard.keep(1)
+            units[0].append(code)
+            units[1].append(weight)
+            units[2].append(bool(clause.hard))
+            units[3].append(ci)
+            continue
+        flush_units()
         info = model.formulas[clause.formulas[0]] if clause.formulas else None
         text = info.text if info is not None else str(ci)
         span = info.span if info is not None else None
@@ -322,6 +356,7 @@ def ground(model: CompiledModel, evidence: Evidence, *,
         weight_chunks.append(weights)
         hard_chunks.append(np.full(len(codes), clause.hard, dtype=bool))
         source_chunks.append(np.full(len(codes), ci, dtype=np.int32))
+    flush_units()
     if len(soft_ids):
         code_chunks.append(2 * soft_ids)
         len_chunks.append(np.ones(len(soft_ids), dtype=np.int64))
