@@ -57,13 +57,22 @@ def outside_distance(sq: np.ndarray, pts: np.ndarray) -> np.ndarray:
     >>> outside_distance(sq, np.array([[5.0, -4], [5.0, 5]])).tolist()
     [4.0, -5.0]
     """
+    return _beyond(pts, *_outward_normals(sq))
+
+
+def _outward_normals(sq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of quadrilaterals ``[..., 4, 2]`` and their sides' outward unit normals."""
     a = sq
     d = np.roll(sq, -1, axis=-2) - a
     n = np.stack([d[..., 1], -d[..., 0]], axis=-1)
     n = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
     centre = sq.mean(axis=-2, keepdims=True)
     flip = ((centre - a) * n).sum(axis=-1, keepdims=True) > 0      # make the normals outward
-    n = np.where(flip, -n, n)
+    return a, np.where(flip, -n, n)
+
+
+def _beyond(pts: np.ndarray, a: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """:func:`outside_distance` of ``pts`` from the quadrilaterals' :func:`_outward_normals`."""
     return ((pts[..., None, :] - a) * n).sum(axis=-1).max(axis=-1)
 
 
@@ -91,6 +100,18 @@ def translations(sq: np.ndarray, lp: np.ndarray):
     ``index`` is ``[p[k-step], p[k], p[k+step], p[k+2]]``'s corner indices, ``shift``
     ``t`` ``[..., 2]``.
     """
+    # how far each L point lies outside the square: the same for every corner and
+    # direction, so it is computed once, when first needed
+    beyond: dict[int, np.ndarray] = {}
+    normals: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def outside(point: int) -> np.ndarray:
+        if point not in beyond:
+            if not normals:
+                normals.append(_outward_normals(sq))
+            beyond[point] = _beyond(lp[..., point, :], *normals[0])
+        return beyond[point]
+
     for k in range(4):
         for step in (1, -1):
             index = ((k - step) % 4, k, (k + step) % 4, (k + 2) % 4)
@@ -106,8 +127,7 @@ def translations(sq: np.ndarray, lp: np.ndarray):
                 dev = np.maximum(np.linalg.norm(sa - t, axis=-1),
                                  np.linalg.norm(lp[..., b, :] - q[..., 1, :], axis=-1)
                                  ) / TWO_FACE_FIT
-                out = np.minimum(outside_distance(sq, lp[..., a, :]),
-                                 outside_distance(sq, lp[..., v, :]))
+                out = np.minimum(outside(a), outside(v))
                 yield index, (a, v, b), dev, t, out
 
 
