@@ -118,11 +118,8 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: DetectOptions
         score = rule.rank(probs, quality)
         kept_names = []
         # best ranked first, so that a duplicate keeps the best atom's probability
-        order = sorted(range(len(atoms)), key=lambda i: (-score[i], -probs[i]))
-        for i in order:
+        for i in _kept_in_rank_order(keep, score, probs):
             (pred, args), p, q = atoms[i], probs[i], float(quality[i])
-            if not keep[i]:
-                continue
             kept_names.append(_text(pred, args))
             children = [problem.parts[a] for a in args]
             prims = frozenset().union(*(c.primitives for c in children))
@@ -150,6 +147,23 @@ def run_hierarchy(model: LoadedModel, layer0, tolerances, options: DetectOptions
                                     "interface": t3 - t2}))
         problems.append(problem)
     return HierarchyResult(candidates, propagated, reports, problems)
+
+
+def _kept_in_rank_order(keep: np.ndarray, score: np.ndarray, probs: np.ndarray) -> list[int]:
+    """Indices of the kept atoms, best ranked first (by score, then probability; ties in
+    atom order).
+
+    The same list as stably sorting every atom and then dropping the unkept: the keys
+    are totally ordered without NaN, so only the kept atoms need sorting.
+    """
+    score = np.asarray(score, dtype=np.float64)
+    probs = np.asarray(probs, dtype=np.float64)
+    if np.isnan(score).any() or np.isnan(probs).any():
+        order = sorted(range(len(probs)), key=lambda i: (-score[i], -probs[i]))
+        return [i for i in order if keep[i]]
+    s, p = score.tolist(), probs.tolist()
+    return sorted(np.flatnonzero(np.asarray(keep, dtype=bool)).tolist(),
+                  key=lambda i: (-s[i], -p[i]))
 
 
 def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], tolerances
