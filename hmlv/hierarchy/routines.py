@@ -199,7 +199,7 @@ class RoutineEvaluator:
                               dtype=bool)
         if len(arg_parts) == 2:
             a, b = arg_parts
-            matrix = self._pairs(routine, geoms[0], geoms[1])
+            matrix = self._pairs(routine, geoms[0], geoms[1], a, b)
             if a is b or (a and b and a[0].kind == b[0].kind):
                 position = {id(p): j for j, p in enumerate(b)}
                 for i, p in enumerate(a):
@@ -213,11 +213,18 @@ class RoutineEvaluator:
                 routine, *(g[i] for g, i in zip(geoms, idx, strict=True)), tol=self._tol)
         return out
 
-    def _pairs(self, routine: str, geoms_a: list, geoms_b: list) -> np.ndarray:
-        if routine not in CONTACT_ROUTINES or not geoms_a or not geoms_b:
+    def _pairs(self, routine: str, geoms_a: list, geoms_b: list, parts_a: list, parts_b: list
+               ) -> np.ndarray:
+        if not geoms_a or not geoms_b:
             return np.array(vision_routines.evaluate_pairs(routine, geoms_a, geoms_b, self._tol),
                             dtype=bool)
         kinds = (geoms_a[0].kind, geoms_b[0].kind)
+        if routine not in CONTACT_ROUTINES:
+            # a vectorised routine reads the parts' array rows, each computed once per part
+            vectorised = vision_routines.get_routine(routine, list(kinds)).pairwise is not None
+            rows = (_rows(parts_a), _rows(parts_b)) if vectorised else None
+            return np.array(vision_routines.evaluate_pairs(routine, geoms_a, geoms_b, self._tol,
+                                                           rows=rows), dtype=bool)
         top = _ROWS.get((routine, kinds))
         if top is not None and all(len(g.points()) == 4 for g in geoms_b):
             faces = np.array([g.points() for g in geoms_b], dtype=np.float64)
@@ -228,10 +235,14 @@ class RoutineEvaluator:
             return out
         found = vision_routines.get_routine(routine, list(kinds))
         if found.pairwise is not None:
-            return np.asarray(found.pairwise(vision_routines.as_array(geoms_a),
-                                             vision_routines.as_array(geoms_b), self._tol),
+            return np.asarray(found.pairwise(_rows(parts_a), _rows(parts_b), self._tol),
                               dtype=bool)
         out = np.zeros((len(geoms_a), len(geoms_b)), dtype=bool)
         for i, j in np.argwhere(near_pairs(geoms_a, geoms_b, self._tol)).tolist():
             out[i, j] = found.func(geoms_a[i], geoms_b[j], tol=self._tol)
         return out
+
+
+def _rows(parts: list) -> np.ndarray:
+    """``as_array`` of the parts' geometries, from each part's cached row."""
+    return np.array([p.row for p in parts], dtype=np.float64)

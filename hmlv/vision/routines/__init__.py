@@ -238,11 +238,15 @@ def evaluate_pairs(
     geoms_a: Sequence[Geometry],
     geoms_b: Sequence[Geometry],
     tol: Tolerances | None = None,
+    *,
+    rows: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """A two-argument routine on every pair: ``out[i, j] = routine(geoms_a[i], geoms_b[j])``.
 
     Line, corner-pair, sector and corner routines are vectorised (tens of thousands of
-    pairs in milliseconds); the others loop over the pairs.
+    pairs in milliseconds); the others loop over the pairs.  ``rows``, when given, are
+    ``as_array(geoms_a)`` and ``as_array(geoms_b)`` already at hand (used by the
+    vectorised routines only).
 
     Returns
     -------
@@ -256,7 +260,8 @@ def evaluate_pairs(
         return np.zeros((na, nb), dtype=bool)
     routine = get_routine(name, [geoms_a[0].kind, geoms_b[0].kind])
     if routine.pairwise is not None:
-        return np.asarray(routine.pairwise(as_array(geoms_a), as_array(geoms_b), tol), dtype=bool)
+        rows_a, rows_b = rows if rows is not None else (as_array(geoms_a), as_array(geoms_b))
+        return np.asarray(routine.pairwise(rows_a, rows_b, tol), dtype=bool)
     out = np.zeros((na, nb), dtype=bool)
     for i, a in enumerate(geoms_a):
         for j, b in enumerate(geoms_b):
