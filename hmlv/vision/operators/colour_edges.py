@@ -110,8 +110,12 @@ def drop_short_chains(edges: np.ndarray, min_pixels: int) -> np.ndarray:
     """
     if min_pixels <= 1 or not edges.any():
         return edges
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(
-        (edges > 0).astype(np.uint8), connectivity=8)
+    mask = (edges > 0).astype(np.uint8)
+    # 16-bit labels whenever they cannot overflow: OpenCV's sequential labelling, a
+    # third of the CPU time of the threaded 32-bit one; the areas are the same
+    ltype = cv2.CV_16U if cv2.countNonZero(mask) < 65535 else cv2.CV_32S
+    n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask, 8, ltype, cv2.CCL_DEFAULT)
     keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
     keep[0] = False
     return np.where(keep[labels], edges, 0).astype(edges.dtype)
