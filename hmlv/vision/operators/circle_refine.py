@@ -92,24 +92,38 @@ def _best_circle(pts, cx, cy, offsets, r_lo, r_step, n_r, n_bins):
     Every (centre, point) pair is binned by radius and direction; a circle's support is
     the number of direction bins holding at least one of its points.  The offsets and
     the bins are in float32 (half the work of float64; pixel offsets from the centre
-    are exact in it), the direction bin from ``arctan2`` directly.
+    are exact in it), the direction bin from ``arctan2`` directly; bins and cells are
+    int32 (they are small).
     """
-    gx, gy = np.meshgrid(offsets, offsets)
-    centres = np.column_stack([cx + gx.ravel(), cy + gy.ravel()])  # K x 2
-    vx = (pts[None, :, 0] - centres[:, 0:1]).astype(np.float32)
-    vy = (pts[None, :, 1] - centres[:, 1:2]).astype(np.float32)
-    rb = np.rint((np.hypot(vx, vy) - np.float32(r_lo)) * np.float32(1.0 / r_step))
-    rb = rb.astype(np.int64)
-    # arctan2 lies in [-pi, pi]: shifted by a whole turn, truncation is the floor
-    turns = np.arctan2(vy, vx) * np.float32(n_bins / (2.0 * np.pi)) + np.float32(n_bins)
-    ab = turns.astype(np.int64) % n_bins
+    m = len(offsets)
+    n_c = m * m
+    # centre k = (i, j) lies at (cx + offsets[j], cy + offsets[i]): x offsets only
+    # depend on j, y offsets on i, so the differences are m x n, broadcast to m x m x n
+    dx = (pts[None, :, 0] - (cx + offsets)[:, None]).astype(np.float32)
+    dy = (pts[None, :, 1] - (cy + offsets)[:, None]).astype(np.float32)
+    vx = np.broadcast_to(dx[None, :, :], (m, m, len(pts)))
+    vy = np.broadcast_to(dy[:, None, :], (m, m, len(pts)))
+    rf = np.hypot(vx, vy)
+    rf -= np.float32(r_lo)
+    rf *= np.float32(1.0 / r_step)
+    np.rint(rf, out=rf)
+    rb = rf.astype(np.int32)
+    turns = np.arctan2(vy, vx)
+    turns *= np.float32(n_bins / (2.0 * np.pi))
+    turns += np.float32(n_bins)
+    ab = turns.astype(np.int32)
+    ab %= n_bins
     ok = (rb >= 0) & (rb < n_r)
-    cell = (np.arange(len(centres))[:, None] * n_r + rb) * n_bins + ab
-    occupied = np.zeros(len(centres) * n_r * n_bins, dtype=bool)
+    cell = rb
+    cell += (np.arange(n_c, dtype=np.int32) * n_r).reshape(m, m, 1)
+    cell *= n_bins
+    cell += ab
+    occupied = np.zeros(n_c * n_r * n_bins, dtype=bool)
     occupied[cell[ok]] = True
-    counts = occupied.reshape(len(centres), n_r, n_bins).sum(axis=2)  # K x n_r
+    counts = occupied.reshape(n_c, n_r, n_bins).sum(axis=2)  # K x n_r
     k, j = divmod(int(np.argmax(counts)), n_r)
-    return int(counts[k, j]), float(centres[k, 0]), float(centres[k, 1]), r_lo + j * r_step
+    row, col = divmod(k, m)
+    return int(counts[k, j]), float(cx + offsets[col]), float(cy + offsets[row]), r_lo + j * r_step
 
 
 def refine_circles(
