@@ -196,10 +196,11 @@ def flat_steps(
         if mag is None:
             gx, gy, mag = px, py, pm
         else:
-            more = pm > mag
-            np.copyto(gx, px, where=more)
-            np.copyto(gy, py, where=more)
-            np.maximum(pm, mag, out=mag)
+            # in place by OpenCV: the same selection as np.copyto(where=pm > mag)
+            more = cv2.compare(pm, mag, cv2.CMP_GT)
+            cv2.copyTo(px, more, gx)
+            cv2.copyTo(py, more, gy)
+            cv2.max(pm, mag, mag)
     scale = 16.0            # Canny on integer gradients: keep a sixteenth of a level
     # rounded to the nearest and saturated, as np.rint and a clip to int16 would
     dx = cv2.multiply(gx, scale, dtype=cv2.CV_16S)
@@ -212,9 +213,12 @@ def flat_steps(
     # is that near (a textured table), no edge pixel can stay, and none is looked at
     side = 2 * int(np.ceil(reach_px + 0.5)) + 1
     flat_near = cv2.erode(level, np.ones((side, side), np.uint8)) <= flat_level
-    ys, xs = np.nonzero((edges > 0) & flat_near)
-    if not len(ys):
+    # Canny marks edges 255: and-ed with the 0/1 mask, the pixels of both, listed
+    # row by row as np.nonzero lists them
+    found = cv2.findNonZero(cv2.bitwise_and(edges, flat_near.view(np.uint8)))
+    if found is None:
         return np.zeros_like(edges)
+    xs, ys = found.reshape(-1, 2).T
     h, w = level.shape
     own = mag[ys, xs]
     ux, uy = gx[ys, xs] / np.maximum(own, 1e-6), gy[ys, xs] / np.maximum(own, 1e-6)
