@@ -117,27 +117,33 @@ def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: 
     cos_tol = math.cos(math.radians(angle_deg))
     # per group (preallocated): weighted moments of the member endpoints, fitted line
     # (centre, direction) and the extent of the members along it
-    moments = np.zeros((n, 6))  # sum w, sum wx, sum wy, sum wxx, sum wxy, sum wyy
+    # (the moments as Python floats: the same double arithmetic as numpy scalars,
+    # without an array per update)
+    moments: list[list[float]] = []  # sum w, sum wx, sum wy, sum wxx, sum wxy, sum wyy
     centre = np.zeros((n, 2))
     direction = np.zeros((n, 2))
     extent = np.zeros((n, 2))
     members: list[list[int]] = []
-    for i in order:
-        p, q = segs[i, :2], segs[i, 2:]
-        length = lengths[i]
+    coords = segs.tolist()
+    for i in order.tolist():
+        x1, y1, x2, y2 = coords[i]
+        length = float(lengths[i])
         g = -1
         m = len(members)
         if m and length > 0:
-            u = (q - p) / length
-            C, D = centre[:m], direction[:m]
-            cosang = np.abs(D @ u)
-            nx, ny = -D[:, 1], D[:, 0]
-            dp = np.abs((p[0] - C[:, 0]) * nx + (p[1] - C[:, 1]) * ny)
-            dq = np.abs((q[0] - C[:, 0]) * nx + (q[1] - C[:, 1]) * ny)
-            tp = (p[0] - C[:, 0]) * D[:, 0] + (p[1] - C[:, 1]) * D[:, 1]
-            tq = (q[0] - C[:, 0]) * D[:, 0] + (q[1] - C[:, 1]) * D[:, 1]
-            gap = np.maximum(np.minimum(tp, tq) - extent[:m, 1], extent[:m, 0] - np.maximum(tp, tq))
-            reach = gap_px + gap_rel * np.minimum(length, extent[:m, 1] - extent[:m, 0])
+            u = np.array([(x2 - x1) / length, (y2 - y1) / length])
+            cx, cy = centre[:m, 0], centre[:m, 1]
+            dx, dy = direction[:m, 0], direction[:m, 1]
+            cosang = np.abs(direction[:m] @ u)
+            px, py = x1 - cx, y1 - cy
+            qx, qy = x2 - cx, y2 - cy
+            dp = np.abs(px * -dy + py * dx)
+            dq = np.abs(qx * -dy + qy * dx)
+            tp = px * dx + py * dy
+            tq = qx * dx + qy * dy
+            lo, hi = extent[:m, 0], extent[:m, 1]
+            gap = np.maximum(np.minimum(tp, tq) - hi, lo - np.maximum(tp, tq))
+            reach = gap_px + gap_rel * np.minimum(length, hi - lo)
             ok = (cosang >= cos_tol) & (dp <= distance_px) & (dq <= distance_px) & (gap <= reach)
             hits = np.flatnonzero(ok)
             if len(hits):
@@ -145,11 +151,18 @@ def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: 
         if g < 0:
             g = len(members)
             members.append([])
-        members[g].append(int(i))
+            moments.append([0.0] * 6)
+        members[g].append(i)
         w = length + 1e-9
-        for x, y in (p, q):
-            moments[g] += (w, w * x, w * y, w * x * x, w * x * y, w * y * y)
-        _refit(g, moments, centre, direction, extent, segs, members[g], u0=q - p)
+        mom = moments[g]
+        for x, y in ((x1, y1), (x2, y2)):
+            mom[0] += w
+            mom[1] += w * x
+            mom[2] += w * y
+            mom[3] += w * x * x
+            mom[4] += w * x * y
+            mom[5] += w * y * y
+        _refit(g, mom, centre, direction, extent, segs, members[g], (x2 - x1, y2 - y1))
     out = np.empty((len(members), 4))
     for g in range(len(members)):
         c, d, (lo, hi) = centre[g], direction[g], extent[g]
@@ -159,16 +172,18 @@ def _merge_pass(segs: np.ndarray, angle_deg: float, distance_px: float, gap_px: 
     return out[np.argsort(-lens, kind="stable")]
 
 
-def _refit(g, moments, centre, direction, extent, segs, idx, u0) -> None:
-    """Length-weighted principal axis of a group's endpoints, and its extent."""
-    sw, sx, sy, sxx, sxy, syy = moments[g]
+def _refit(g, mom, centre, direction, extent, segs, idx, u0) -> None:
+    """Length-weighted principal axis of a group's endpoints (moments ``mom``), and
+    its extent."""
+    sw, sx, sy, sxx, sxy, syy = mom
     cx, cy = sx / sw, sy / sw
     vxx, vxy, vyy = sxx / sw - cx * cx, sxy / sw - cx * cy, syy / sw - cy * cy
     if len(idx) == 1:
-        d = u0 / max(float(np.hypot(*u0)), 1e-12)
+        norm = max(float(np.hypot(*u0)), 1e-12)
+        d = (u0[0] / norm, u0[1] / norm)
     else:
         theta = 0.5 * math.atan2(2.0 * vxy, vxx - vyy)
-        d = np.array([math.cos(theta), math.sin(theta)])
+        d = (math.cos(theta), math.sin(theta))
     centre[g] = (cx, cy)
     direction[g] = d
     pts = segs[idx].reshape(-1, 2)
