@@ -13,6 +13,8 @@ traversals of an acute corner can differ by a spur).
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -59,12 +61,13 @@ def polygon_segments(
         if len(poly) < 2:
             continue
         index = _vertex_indices(chain, poly)
+        points = chain.astype(np.float64)
         for k in range(len(index)):
             i, j = index[k], index[(k + 1) % len(index)]
-            pts = chain[i : j + 1] if j >= i else np.vstack([chain[i:], chain[: j + 1]])
+            pts = points[i : j + 1] if j >= i else np.vstack([points[i:], points[: j + 1]])
             if len(pts) < min_length:
                 continue
-            seg = _fit(pts.astype(np.float64), max_rms_px, max_sagitta_px)
+            seg = _fit(pts, max_rms_px, max_sagitta_px)
             if seg is not None and np.hypot(seg[2] - seg[0], seg[3] - seg[1]) >= min_length:
                 out.append(seg)
     if not out:
@@ -74,14 +77,24 @@ def polygon_segments(
 
 def _vertex_indices(chain: np.ndarray, poly: np.ndarray) -> list[int]:
     """Index in ``chain`` of each polygon vertex, searched forwards in order."""
+    # each point as one integer key; sorted (stably) once, the chain indices of a
+    # vertex are one ascending run found by binary search
+    low = min(int(chain[:, 1].min()), int(poly[:, 1].min()))
+    span = max(int(chain[:, 1].max()), int(poly[:, 1].max())) - low + 1
+    keys = chain[:, 0].astype(np.int64) * span + chain[:, 1]
+    order = np.argsort(keys, kind="stable")
+    ranked = keys[order]
+    wanted = poly[:, 0].astype(np.int64) * span + poly[:, 1]
+    firsts = np.searchsorted(ranked, wanted, side="left").tolist()
+    lasts = np.searchsorted(ranked, wanted, side="right").tolist()
     index: list[int] = []
     start = 0
-    for vertex in poly:
-        hits = np.flatnonzero((chain == vertex).all(axis=1))
-        if len(hits) == 0:
+    for lo, hi in zip(firsts, lasts, strict=True):
+        if lo == hi:
             continue
-        later = hits[hits >= start]
-        hit = int(later[0] if len(later) else hits[0])
+        hits = order[lo:hi]
+        at = int(np.searchsorted(hits, start, side="left"))
+        hit = int(hits[at] if at < len(hits) else hits[0])
         index.append(hit)
         start = hit
     return index
@@ -92,18 +105,19 @@ def _fit(
 ) -> tuple[float, float, float, float] | None:
     """Least-squares line through ``pts``, clipped to their extent along it (None when
     the points are not straight enough)."""
-    centre = pts.mean(axis=0)
+    n = len(pts)
+    centre = np.add.reduce(pts, axis=0) / n  # pts.mean(axis=0), without its overhead
     centred = pts - centre
     _, _, vt = np.linalg.svd(centred, full_matrices=False)
     u = vt[0]
     normal = np.array([-u[1], u[0]])
     t = centred @ u
     offset = centred @ normal
-    if float(np.sqrt(np.mean(offset**2))) > max_rms_px:
+    if math.sqrt(float(np.add.reduce(offset * offset)) / n) > max_rms_px:
         return None
     lo, hi = float(t.min()), float(t.max())
     half = 0.5 * (hi - lo)
-    if half > 0 and len(pts) >= 5:
+    if half > 0 and n >= 5:
         s = (t - 0.5 * (hi + lo)) / half  # -1 .. 1 across the side
         curvature = _quadratic_coefficient(s, offset)
         if abs(float(curvature)) > max_sagitta_px:  # offset at the ends minus the middle
