@@ -214,9 +214,23 @@ def local_gradient(smooth: np.ndarray, window_px: int) -> tuple[np.ndarray, np.n
     strong outline edges do not raise the level of the weak edges beside them.
     """
     mag = _gradient_magnitude(smooth)
-    cap = max(LEVEL_FLOOR, LEVEL_CAP * float(np.median(mag[::2, ::2])))
+    sub = mag[::2, ::2]
+    median = _whole_median(sub) if smooth.dtype == np.uint8 else float(np.median(sub))
+    cap = max(LEVEL_FLOOR, LEVEL_CAP * median)
     k = max(3, int(window_px) | 1)
     return mag, cv2.blur(np.minimum(mag, cap), (k, k), borderType=cv2.BORDER_REFLECT)
+
+
+def _whole_median(values: np.ndarray) -> float:
+    """``np.median`` of non-negative whole numbers (float32, below 2**23) from their
+    histogram: the middle one, or the mean of the middle two (exact in float32)."""
+    n = values.size
+    cum = np.cumsum(np.bincount(values.astype(np.int32).ravel()))
+    upper = np.float32(np.searchsorted(cum, n // 2 + 1))
+    if n % 2:
+        return float(upper)
+    lower = np.float32(np.searchsorted(cum, n // 2))
+    return float((lower + upper) / np.float32(2.0))
 
 
 def stroke_width(ink: np.ndarray) -> float:
