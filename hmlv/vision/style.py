@@ -163,7 +163,7 @@ class _Palette(NamedTuple):
     diff: np.ndarray  # each pixel's largest channel difference from the background
 
 
-def _palette(smooth: np.ndarray) -> _Palette:
+def _palette(smooth: np.ndarray, hsv: np.ndarray | None = None) -> _Palette:
     """Share of pixels between the background and the ink, the share of those inside
     solid in-between regions, the number of dominant colours, and how much of the
     solid in-between regions is one of those colours (a flat fill).
@@ -193,12 +193,13 @@ def _palette(smooth: np.ndarray) -> _Palette:
     n_solid = cv2.countNonZero(solid)
     dominant = counts >= _DOMINANT_SHARE * diff.size
     flat = float(dominant[key[solid > 0]].mean()) if n_solid else 0.0
-    shades, objects = _shades(smooth, diff)
+    shades, objects = _shades(smooth, diff, hsv)
     return _Palette(cv2.countNonZero(between) / diff.size, n_solid / diff.size,
                     int(dominant.sum()), flat, shades, objects, diff)
 
 
-def _shades(smooth: np.ndarray, diff: np.ndarray) -> tuple[int, float]:
+def _shades(smooth: np.ndarray, diff: np.ndarray,
+            hsv: np.ndarray | None = None) -> tuple[int, float]:
     """How far apart (in 16-level bins of HSV value) the two most distant common shades
     of the commonest hue lie inside the solid objects, and the share of the picture
     inside solid objects.
@@ -216,7 +217,9 @@ def _shades(smooth: np.ndarray, diff: np.ndarray) -> tuple[int, float]:
     n_inside = cv2.countNonZero(inside)
     if n_inside < least:
         return 0, n_inside / diff.size
-    hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)[inside > 0]
+    if hsv is None:
+        hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)
+    hsv = hsv[inside > 0]
     coloured = hsv[(hsv[:, 1] >= _SHADE_MIN_SATURATION) & (hsv[:, 2] >= _SHADE_MIN_VALUE)]
     if len(coloured) < least:
         return 0, n_inside / diff.size
@@ -265,11 +268,12 @@ def background_spread(smooth: np.ndarray, diff: np.ndarray) -> tuple[float, floa
 
 
 
-def _patchwork(smooth: np.ndarray) -> tuple[float, int, int]:
+def _patchwork(smooth: np.ndarray, hsv: np.ndarray | None = None) -> tuple[float, int, int]:
     """Share of saturated pixels, and the most patches / hues packed in one blob."""
     import cv2
 
-    hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)
+    if hsv is None:
+        hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)
     sat = (hsv[..., 1] >= _SATURATED) & (hsv[..., 2] >= 70)
     share = float(sat.mean())
     if not sat.any():
@@ -325,8 +329,9 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
 
     rgb = _as_rgb(pixels)
     smooth = cv2.medianBlur(rgb, 5)
-    off, thick, n_colours, flat_fill, shades, objects, diff = _palette(smooth)
-    saturation, patches, hues = _patchwork(smooth)
+    hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)  # once, for the shades and the patches
+    off, thick, n_colours, flat_fill, shades, objects, diff = _palette(smooth, hsv)
+    saturation, patches, hues = _patchwork(smooth, hsv)
     sharp = off <= DRAWING_MAX_OFF_PALETTE and thick <= DRAWING_MAX_THICK
     filled = n_colours <= DRAWING_MAX_COLOURS and flat_fill >= DRAWING_MIN_FLAT_FILL
     drawing = (sharp or filled) and shades < SCENE_MIN_SHADES
