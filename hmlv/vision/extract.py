@@ -394,7 +394,8 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     if p.pipeline == "scene":
         mag, local = local_gradient(colour_smooth if colour_smooth is not None else smooth,
                                     round(LOCAL_WINDOW_PX * p.zoom))
-        edges = np.where(mag >= LOCAL_CONTRAST * local, edges, 0).astype(np.uint8)
+        # (Canny's uint8 edges times the bool test: np.where's result in one pass)
+        edges = np.multiply(edges, mag >= LOCAL_CONTRAST * local, dtype=np.uint8)
         # a chain shorter than the shortest side looked for is table texture
         edges = drop_short_chains(edges, round(p.hough_lines.min_length * p.zoom))
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)

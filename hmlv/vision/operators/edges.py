@@ -69,8 +69,7 @@ def canny_colour(
     if rgb.ndim == 2:
         return canny(rgb, low=low, high=high, aperture=aperture, l2_gradient=l2_gradient)
     out = np.zeros(rgb.shape[:2], dtype=np.uint8)
-    for k in range(rgb.shape[2]):
-        channel = np.ascontiguousarray(rgb[:, :, k])
+    for channel in cv2.split(np.ascontiguousarray(rgb)):  # the planes in one pass
         out |= canny(channel, low=low, high=high, aperture=aperture, l2_gradient=l2_gradient)
     return out
 
