@@ -158,15 +158,14 @@ class _Palette(NamedTuple):
     solid: float      # share of in-between pixels inside solid in-between regions
     n_colours: int    # dominant colours
     flat_fill: float  # share of the solid in-between pixels in a dominant colour
-    shades: int       # 16-level value bins between the extreme shades of one hue
-    objects: float    # share of the picture inside solid objects (strokes eroded away)
     diff: np.ndarray  # each pixel's largest channel difference from the background
 
 
-def _palette(smooth: np.ndarray, hsv: np.ndarray | None = None) -> _Palette:
+def _palette(smooth: np.ndarray) -> _Palette:
     """Share of pixels between the background and the ink, the share of those inside
-    solid in-between regions, the number of dominant colours, and how much of the
-    solid in-between regions is one of those colours (a flat fill).
+    solid in-between regions, the number of dominant colours, how much of the solid
+    in-between regions is one of those colours (a flat fill), and each pixel's largest
+    channel difference from the background colour.
 
     The background is the most common colour (16 levels per channel); a pixel that
     differs from it by a little (``_NEAR_LEVELS``) is background, by a lot
@@ -193,16 +192,15 @@ def _palette(smooth: np.ndarray, hsv: np.ndarray | None = None) -> _Palette:
     n_solid = cv2.countNonZero(solid)
     dominant = counts >= _DOMINANT_SHARE * diff.size
     flat = float(dominant[key[solid > 0]].mean()) if n_solid else 0.0
-    shades, objects = _shades(smooth, diff, hsv)
     return _Palette(cv2.countNonZero(between) / diff.size, n_solid / diff.size,
-                    int(dominant.sum()), flat, shades, objects, diff)
+                    int(dominant.sum()), flat, diff)
 
 
-def _shades(smooth: np.ndarray, diff: np.ndarray,
-            hsv: np.ndarray | None = None) -> tuple[int, float]:
+def _shades(hsv: np.ndarray, diff: np.ndarray) -> tuple[int, float]:
     """How far apart (in 16-level bins of HSV value) the two most distant common shades
     of the commonest hue lie inside the solid objects, and the share of the picture
-    inside solid objects.
+    inside solid objects (``hsv``: the median-filtered image in HSV; ``diff``: as
+    :func:`_palette` measures it).
 
     Inside the objects (off the background, eroded by 7x7 so that strokes vanish),
     the saturated pixels of the commonest hue are binned by brightness; the bins
@@ -217,8 +215,6 @@ def _shades(smooth: np.ndarray, diff: np.ndarray,
     n_inside = cv2.countNonZero(inside)
     if n_inside < least:
         return 0, n_inside / diff.size
-    if hsv is None:
-        hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)
     hsv = hsv[inside > 0]
     coloured = hsv[(hsv[:, 1] >= _SHADE_MIN_SATURATION) & (hsv[:, 2] >= _SHADE_MIN_VALUE)]
     if len(coloured) < least:
@@ -234,7 +230,7 @@ def background_spread(smooth: np.ndarray, diff: np.ndarray) -> tuple[float, floa
     """Spread of the background's patch means and its grain, in grey levels.
 
     Background pixels are those within ``_NEAR_LEVELS`` of the background colour
-    (``diff``, :func:`_background_centre`); only pixels whose whole patch (a square of
+    (``diff``, as :func:`_palette` measures it); only pixels whose whole patch (a square of
     :data:`_PATCH_REL` of the shorter side) is background count, so no ink enters a
     mean.  ``spread`` is the 95th less the 5th percentile of the patch means of the
     grey image; ``grain`` the mean absolute deviation of those pixels from their
@@ -267,13 +263,11 @@ def background_spread(smooth: np.ndarray, diff: np.ndarray) -> tuple[float, floa
     return float(hi - lo), grain
 
 
-
-def _patchwork(smooth: np.ndarray, hsv: np.ndarray | None = None) -> tuple[float, int, int]:
-    """Share of saturated pixels, and the most patches / hues packed in one blob."""
+def _patchwork(smooth: np.ndarray, hsv: np.ndarray) -> tuple[float, int, int]:
+    """Share of saturated pixels, and the most patches / hues packed in one blob
+    (``hsv``: ``smooth`` in HSV)."""
     import cv2
 
-    if hsv is None:
-        hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)
     sat = (hsv[..., 1] >= _SATURATED) & (hsv[..., 2] >= 70)
     share = float(sat.mean())
     if not sat.any():
@@ -330,7 +324,8 @@ def estimate_style(pixels: np.ndarray) -> StyleEstimate:
     rgb = _as_rgb(pixels)
     smooth = cv2.medianBlur(rgb, 5)
     hsv = cv2.cvtColor(smooth, cv2.COLOR_RGB2HSV)  # once, for the shades and the patches
-    off, thick, n_colours, flat_fill, shades, objects, diff = _palette(smooth, hsv)
+    off, thick, n_colours, flat_fill, diff = _palette(smooth)
+    shades, objects = _shades(hsv, diff)
     saturation, patches, hues = _patchwork(smooth, hsv)
     sharp = off <= DRAWING_MAX_OFF_PALETTE and thick <= DRAWING_MAX_THICK
     filled = n_colours <= DRAWING_MAX_COLOURS and flat_fill >= DRAWING_MIN_FLAT_FILL
