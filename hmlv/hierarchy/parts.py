@@ -15,7 +15,7 @@ import numpy as np
 
 from hmlv.vision import geometry as vgeom
 
-__all__ = ["Part", "UnionGeometry", "compose_geometry", "bbox_of", "iou"]
+__all__ = ["Part", "UnionGeometry", "compose_geometry", "bbox_of", "iou", "part_rows"]
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,12 @@ class Part:
     def bbox(self) -> tuple[float, float, float, float]:
         """``(x, y, w, h)`` of the geometry."""
         return self.box
+
+
+def part_rows(parts: list[Part]) -> np.ndarray:
+    """The parts' geometries as :func:`hmlv.vision.routines.as_array` rows, from each
+    part's cached :attr:`Part.row`."""
+    return np.array([p.row for p in parts], dtype=np.float64)
 
 
 def compose_geometry(class_name: str, parts: list[vgeom.Geometry]) -> vgeom.Geometry:

@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from hmlv.errors import ConfigError, ModelError
+from hmlv.hierarchy.parts import part_rows
 from hmlv.vision import routines as vision_routines
 from hmlv.vision.geometry import Geometry, Sector
 from hmlv.vision.routines import composites
@@ -222,7 +223,7 @@ class RoutineEvaluator:
         if routine not in CONTACT_ROUTINES:
             # a vectorised routine reads the parts' array rows, each computed once per part
             vectorised = vision_routines.get_routine(routine, list(kinds)).pairwise is not None
-            rows = (_rows(parts_a), _rows(parts_b)) if vectorised else None
+            rows = (part_rows(parts_a), part_rows(parts_b)) if vectorised else None
             return np.array(vision_routines.evaluate_pairs(routine, geoms_a, geoms_b, self._tol,
                                                            rows=rows), dtype=bool)
         top = _ROWS.get((routine, kinds))
@@ -235,14 +236,9 @@ class RoutineEvaluator:
             return out
         found = vision_routines.get_routine(routine, list(kinds))
         if found.pairwise is not None:
-            return np.asarray(found.pairwise(_rows(parts_a), _rows(parts_b), self._tol),
+            return np.asarray(found.pairwise(part_rows(parts_a), part_rows(parts_b), self._tol),
                               dtype=bool)
         out = np.zeros((len(geoms_a), len(geoms_b)), dtype=bool)
         for i, j in np.argwhere(near_pairs(geoms_a, geoms_b, self._tol)).tolist():
             out[i, j] = found.func(geoms_a[i], geoms_b[j], tol=self._tol)
         return out
-
-
-def _rows(parts: list) -> np.ndarray:
-    """``as_array`` of the parts' geometries, from each part's cached row."""
-    return np.array([p.row for p in parts], dtype=np.float64)

@@ -26,7 +26,7 @@ from hmlv.hierarchy.interface import region_labels, select
 from hmlv.hierarchy.layerfiles import write_layer_files
 from hmlv.hierarchy.layermodel import LoadedModel
 from hmlv.hierarchy.options import DetectOptions
-from hmlv.hierarchy.parts import Part, compose_geometry
+from hmlv.hierarchy.parts import Part, compose_geometry, part_rows
 from hmlv.hierarchy.problem import UNKNOWN, LayerProblem, build_problem
 from hmlv.hierarchy.routines import RoutineEvaluator
 
@@ -200,8 +200,8 @@ def atom_quality(problem: LayerProblem, parts_by_kind: dict[str, list[Part]], to
                               f"({', '.join(kinds)}) of '{pred}'")
         context = [p for parts in parts_by_kind.values() for p in parts
                    if p.layer == 0 and p.geometry.kind == score.context]
-        ctx = _rows(context) if context else np.zeros((0, 4))
-        out.append(np.clip(np.asarray(score.func([_rows(c) for c in columns], ctx,
+        ctx = part_rows(context) if context else np.zeros((0, 4))
+        out.append(np.clip(np.asarray(score.func([part_rows(c) for c in columns], ctx,
                                                  tolerances), dtype=np.float64), 0.0, 1.0))
     return np.concatenate(out) if out else np.zeros(0)
 
@@ -236,12 +236,6 @@ def atom_regions(problem: LayerProblem, atoms: list[tuple[str, tuple]], cell: fl
         hi = np.nanmax(c[:, :, 2:], axis=1)
         boxes.append(np.hstack([lo, hi - lo]))
     return region_labels(np.vstack(boxes), cell)
-
-
-def _rows(parts: list[Part]) -> np.ndarray:
-    """The parts' geometries as :func:`hmlv.vision.routines.as_array` rows (each computed
-    once per part)."""
-    return np.array([p.row for p in parts], dtype=np.float64)
 
 
 def _union_box(extents: list[tuple[float, float, float, float]]
