@@ -73,7 +73,7 @@ from hmlv.vision.operators.estimate import (
     gradient_step_gain,
     local_gradient,
 )
-from hmlv.vision.operators.filters import dilate, gaussian_smooth
+from hmlv.vision.operators.filters import dilate, gaussian_smooth, nonzero_yx
 from hmlv.vision.operators.lines import (
     close_corners,
     hough_segments,
@@ -744,7 +744,7 @@ def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, merge
                           max_gap=max_gap * zoom, rho=1.0, theta_deg=1.0)
     if len(thin) == 0:
         return segs
-    ys, xs = np.divmod(np.flatnonzero(rest_edges), rest_edges.shape[1])  # np.nonzero: slow
+    ys, xs = nonzero_yx(rest_edges)
     thin = straight_segments(merge_segments(thin, **merge),
                              np.stack([xs, ys], axis=1).astype(np.float64), **straight)
     if len(thin) == 0:

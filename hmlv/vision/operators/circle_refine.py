@@ -18,6 +18,8 @@ import math
 import cv2
 import numpy as np
 
+from hmlv.vision.operators.filters import nonzero_yx
+
 __all__ = ["refine_circle", "refine_circles", "supported_circles"]
 
 
@@ -153,7 +155,7 @@ def refine_circles(
     list of tuple
         ``(centre, (a, b), angle, cover)`` per kept candidate.
     """
-    ys, xs = np.nonzero(edges)
+    ys, xs = nonzero_yx(edges)
     pts = np.column_stack([xs, ys]).astype(np.float64)
     out = []
     for circle in np.asarray(circles, dtype=np.float64).reshape(-1, 3):
@@ -186,7 +188,7 @@ def supported_circles(
     circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
     if not len(circles):
         return circles
-    ys, xs = np.nonzero(edges)
+    ys, xs = nonzero_yx(edges)
     pts = np.column_stack([xs, ys]).astype(np.float64)
     n_bins = max(8, round(360.0 / bin_deg))
     keep = np.zeros(len(circles), dtype=bool)

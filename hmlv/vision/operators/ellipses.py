@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from hmlv.vision.geometry import Sector
+from hmlv.vision.operators.filters import nonzero_yx
 
 __all__ = [
     "fit_sectors",
@@ -201,14 +202,8 @@ def _ridge(mask: np.ndarray) -> np.ndarray:
 def centreline_points(mask: np.ndarray, ridge: np.ndarray | None = None) -> np.ndarray:
     """Centre-line pixels of a binary map, ``float64[k, 2]`` (see :func:`centreline_groups`)."""
     on = _ridge(mask) if ridge is None else np.logical_and(ridge, mask)
-    ys, xs = _flat_yx(on)
+    ys, xs = nonzero_yx(on)
     return np.stack([xs, ys], axis=1).astype(np.float64)
-
-
-def _flat_yx(on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rows and columns of the true pixels of a 2-D map, in row-major order (as
-    ``np.nonzero``, from flat indices: several times faster)."""
-    return np.divmod(np.flatnonzero(on), on.shape[1])
 
 
 #: two pieces that each cover at least :data:`DETERMINED_DEG` of their own ellipse join
@@ -487,7 +482,7 @@ def fit_sectors(
         support = cv2.dilate(ridge.astype(np.uint8), disk) > 0
         if support_mask is not None:
             support |= support_mask > 0
-        ys, xs = _flat_yx(np.logical_and(ridge, mask))  # not on erased lines: they bias the refit
+        ys, xs = nonzero_yx(np.logical_and(ridge, mask))  # not on erased lines: they bias the refit
         ridge_pts = np.stack([xs, ys], axis=1).astype(np.float64)
 
     # one fit and residual per point array (the same arrays are asked about several
@@ -1078,7 +1073,7 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
                 r = 2.0 * sec.axes[0] + reach_px
                 x0, y0 = (max(0, math.floor(c - r)) for c in sec.center)
                 x1, y1 = (math.ceil(c + r) + 1 for c in sec.center)
-                ys, xs = _flat_yx(ridge[y0:y1, x0:x1])
+                ys, xs = nonzero_yx(ridge[y0:y1, x0:x1])
                 drawn = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
                 # the lines' own strokes are no part of the curve
                 for seg in segs:
@@ -1347,7 +1342,7 @@ _THIN_FIRST, _THIN_SECOND = _thinning_tables()
 
 def thin(mask: np.ndarray, max_iterations: int = 64) -> np.ndarray:
     """One-pixel skeleton of a binary map by Zhang-Suen thinning, ``bool[h, w]``."""
-    ys, xs = _flat_yx(mask)
+    ys, xs = nonzero_yx(mask)
     if len(xs) == 0:
         return np.zeros(mask.shape, dtype=bool)
     y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
@@ -1373,13 +1368,13 @@ def _thin_box(img: np.ndarray, max_iterations: int = 64) -> np.ndarray:
 def junctions(skeleton: np.ndarray) -> np.ndarray:
     """Branch points of a one-pixel skeleton (three or more branches leave them),
     ``int[k, 2]`` rows ``x, y``."""
-    ys, xs = _flat_yx(skeleton)
+    ys, xs = nonzero_yx(skeleton)
     if len(xs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     y0, x0 = max(0, ys.min() - 1), max(0, xs.min() - 1)
     box = skeleton[y0 : ys.max() + 2, x0 : xs.max() + 2]
     code = _neighbour_code(box)
-    ys, xs = _flat_yx(box & (_TRANSITIONS[code] >= 3))
+    ys, xs = nonzero_yx(box & (_TRANSITIONS[code] >= 3))
     return np.stack([xs + x0, ys + y0], axis=1)
 
 
@@ -1395,7 +1390,7 @@ def cut_at_junctions(mask: np.ndarray, *, grow_px: float = 1.5) -> np.ndarray:
     # all on the box of the map's pixels: the neighbour codes of the skeleton's pixels
     # (zero beyond the box) are those of the whole map
     skeleton = _thin_box(mask[y : y + h, x : x + w] > 0)
-    ys, xs = _flat_yx(skeleton & (_TRANSITIONS[_neighbour_code(skeleton)] >= 3))
+    ys, xs = nonzero_yx(skeleton & (_TRANSITIONS[_neighbour_code(skeleton)] >= 3))
     if len(xs) == 0:
         return out
     # the distance transform on the box grown by a background pixel (or the image's

@@ -1,11 +1,11 @@
-"""Gaussian smoothing and dilation."""
+"""Gaussian smoothing, dilation, and the positions of a map's true pixels."""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
 
-__all__ = ["gaussian_smooth", "dilate"]
+__all__ = ["gaussian_smooth", "dilate", "nonzero_yx"]
 
 
 def gaussian_smooth(image: np.ndarray, *, ksize: int = 9, sigma: float = 0.0) -> np.ndarray:
@@ -42,3 +42,9 @@ def dilate(mask: np.ndarray, *, iterations: int = 1, ksize: int = 3) -> np.ndarr
         return mask
     kernel = np.ones((ksize, ksize), dtype=np.uint8)
     return cv2.dilate(mask, kernel=kernel, iterations=iterations)
+
+
+def nonzero_yx(on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the true (non-zero) pixels of a 2-D map, in row-major order:
+    ``np.nonzero(on)``, from flat indices (several times faster)."""
+    return np.divmod(np.flatnonzero(on), on.shape[1])
