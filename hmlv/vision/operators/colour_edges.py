@@ -211,8 +211,8 @@ def flat_steps(
     level = cv2.blur(mag, (5, 5))
     # both samples lie within reach_px (rounded) of the pixel: where no flat level
     # is that near (a textured table), no edge pixel can stay, and none is looked at
-    side = 2 * int(np.ceil(reach_px + 0.5)) + 1
-    flat_near = cv2.erode(level, np.ones((side, side), np.uint8)) <= flat_level
+    window = 2 * int(np.ceil(reach_px + 0.5)) + 1
+    flat_near = cv2.erode(level, np.ones((window, window), np.uint8)) <= flat_level
     # Canny marks edges 255: and-ed with the 0/1 mask, the pixels of both, listed
     # row by row as np.nonzero lists them
     found = cv2.findNonZero(cv2.bitwise_and(edges, flat_near.view(np.uint8)))
