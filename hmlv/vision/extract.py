@@ -84,6 +84,7 @@ from hmlv.vision.operators.lines import (
     straight_segments,
 )
 from hmlv.vision.operators.polylines import drop_contained, joined_segments, polygon_segments
+from hmlv.vision.operators.stroke_gaps import bridge_gaps
 from hmlv.vision.operators.texture import texture_regions
 from hmlv.vision.presets import Preset, VisionParams
 from hmlv.vision.routines.tolerances import Tolerances
@@ -157,6 +158,9 @@ GAP_STROKES, GAP_REL = 4.0, 0.5
 #: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
 #: levels)
 CLEAN_MAX_SIGMA = 1.0
+#: drawings: bridges over the gaps of broken strokes reach at most this share of the
+#: image diagonal (:func:`_bridged`)
+BRIDGE_MAX_REL = 0.04
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
 #: scenes: faint steps between two flat faces (two evenly lit faces of one box):
@@ -407,7 +411,30 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     if close > 1:
         kernel = np.ones((close, close), np.uint8)
         closed = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
-    return EdgeMaps(grey, smooth, colour_smooth, edges, band, closed, ridge_map(closed))
+    ridge = ridge_map(closed)
+    if p.pipeline == "drawing" and not estimate.filled:
+        band, closed, ridge = _bridged(band, closed, ridge, estimate, p.zoom)
+    return EdgeMaps(grey, smooth, colour_smooth, edges, band, closed, ridge)
+
+
+def _bridged(band: np.ndarray, closed: np.ndarray, ridge: np.ndarray,
+             estimate: ImageEstimate, zoom: float):
+    """The band and closed band with the gaps of broken strokes bridged
+    (:func:`~hmlv.vision.operators.stroke_gaps.bridge_gaps`), and the closed band's
+    ridge.  The band's width is measured on its ridge; bridges reach at least
+    :data:`GAP_STROKES` stroke widths and at most :data:`BRIDGE_MAX_REL` of the image
+    diagonal, as far as twice the typical gap between facing stroke ends."""
+    dist = cv2.distanceTransform(closed, distanceType=cv2.DIST_L2, maskSize=3)
+    values = dist[ridge]
+    if not values.size:
+        return band, closed, ridge
+    width = float(2.0 * np.median(values))
+    (band, closed), count = bridge_gaps(
+        [band, closed], closed, ridge, width_px=width,
+        least_px=GAP_STROKES * estimate.stroke_px,
+        most_px=BRIDGE_MAX_REL * estimate.diagonal_px * zoom,
+        thickness=max(1, round(width - 1.0)))
+    return band, closed, (ridge_map(closed) if count else ridge)
 
 
 def _sector_fitter(maps: EdgeMaps, p: VisionParams, zoom: float, drawing: bool):
