@@ -11,7 +11,9 @@ view:
 4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, per colour
    channel in scenes) with thresholds raised to the measured noise (and in drawings to
    shares of the ink's edge), the dilated band,
-   the closed band and its ridge;
+   the closed band and its ridge; in drawings, gaps of broken strokes bridged (ends
+   facing each other, corners drawn with a gap, strokes stopping short of a stroke),
+   as far as the typical gap measured on the image;
 5. :func:`drawing_primitives` or :func:`scene_primitives` - sectors and line
    segments: in drawings, curves standing alone first, then Hough segments on the band
    with the stroke repairs (short strokes from their thin edges, corners closed along
@@ -382,7 +384,9 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     """Stage 4: smoothed images, Canny edges, the dilated and the closed band.
 
     Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
-    grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes); scenes: Canny of
+    grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes), the gaps of
+    broken strokes bridged on both bands (:func:`_bridged`; not in filled shapes,
+    whose outlines are region edges); scenes: Canny of
     each channel of the smoothed colour image (``colour``, the view's pixels; grey
     images fall back to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times
     their local gradient level and chains shorter than the shortest side are dropped.
