@@ -88,3 +88,26 @@ def test_reach_follows_the_typical_gap():
     assert gap_reach(links, least_px=4.0, most_px=100.0) == 16.0
     assert gap_reach(links, least_px=4.0, most_px=12.0) == 12.0
     assert gap_reach([], least_px=4.0, most_px=12.0) == 4.0
+
+
+def test_dashed_square_gives_its_four_sides_whole():
+    """Sides drawn as dashes shorter than the shortest Hough segment, with gaps wider
+    than the Hough transform's, come out of the front end as four whole sides."""
+    from hmlv.vision.extract import extract_layer0
+    from hmlv.vision.presets import load_preset
+
+    image = np.full((300, 400), 245, np.uint8)
+    corners = [(100, 60), (300, 60), (300, 240), (100, 240)]
+    for (x1, y1), (x2, y2) in zip(corners, corners[1:] + corners[:1], strict=True):
+        n = int(np.hypot(x2 - x1, y2 - y1) // 24)
+        for k in range(n):   # dashes of about 10 px, gaps of about 14 px
+            a, b = k / n, (k + 0.4) / n
+            cv2.line(image, (round(x1 + a * (x2 - x1)), round(y1 + a * (y2 - y1))),
+                     (round(x1 + b * (x2 - x1)), round(y1 + b * (y2 - y1))), 20, 2)
+    lines = list(extract_layer0(image, load_preset("synthetic")).lines.values())
+    long = [ln for ln in lines if ln.length >= 150]
+    assert len(long) >= 4
+    horizontal = [ln for ln in long if abs(ln.p1[1] - ln.p2[1]) < 5]
+    vertical = [ln for ln in long if abs(ln.p1[0] - ln.p2[0]) < 5]
+    assert len(horizontal) >= 2 and len(vertical) >= 2
+    assert {round(ln.p1[1] / 60) for ln in horizontal} == {1, 4}
