@@ -84,6 +84,7 @@ from hmlv.vision.operators.lines import (
     merge_segments,
     split_at_junctions,
     straight_segments,
+    stroke_wobble,
 )
 from hmlv.vision.operators.polylines import drop_contained, joined_segments, polygon_segments
 from hmlv.vision.operators.stroke_gaps import bridge_gaps
@@ -127,7 +128,10 @@ FULL_MIN_DEG, BIN_DEG = 300.0, 10.0
 #: to the drawing's centre lines (where erased lines touch the curve)
 ARC_SUPPORT_PX = 2.0
 #: drawings: line ends this close (pixels) to an arc's major-axis vertex move onto it
-SNAP_PX = 24.0
+#: when the vertex lies within ``2 ARC_SUPPORT_PX + 1`` px of the line, plus this many
+#: times the strokes' measured wobble (:func:`~hmlv.vision.operators.lines.stroke_wobble`:
+#: the fitted line and the fitted curve each miss the drawn stroke by about as much)
+SNAP_PX, SNAP_WOBBLE = 24.0, 3.0
 #: drawings: straightness check of Hough segments: strip half-width, largest bow,
 #: smallest share of supporting centre-line points, end extension (pixels)
 STRIP_PX, MAX_SAGITTA_PX, MIN_SUPPORT, EXTEND_PX = 5.0, 1.5, 0.3, 1.2
@@ -534,8 +538,12 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     segs = _lines_on_edges(segs, maps.edges, rest, merge, straight, zoom)
     segs = segs[~lines_on_sectors(segs, sectors, tol_px=2.0 * zoom)]
     if sectors:
+        # a wobbling stroke's fitted line and curve miss each other by about the wobble
+        wobble = stroke_wobble(segs, ridge, strip_px=STRIP_PX * s,
+                               min_length=hl.min_length * zoom)
         segs = snap_to_sectors(segs, sectors, reach_px=SNAP_PX * s,
-                               tol_px=(2.0 * ARC_SUPPORT_PX + 1.0) * zoom)
+                               tol_px=(2.0 * ARC_SUPPORT_PX + 1.0) * zoom
+                               + SNAP_WOBBLE * wobble)
     min_angle = 90.0 - tol.perpendicular_deg
     segs = close_corners(segs, maps.closed, reach_px=CORNER_REACH_PX * s,
                          tol_px=tol.meet_px * zoom, min_angle_deg=min_angle)

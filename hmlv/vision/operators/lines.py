@@ -19,6 +19,7 @@ __all__ = [
     "merge_segments",
     "split_at_junctions",
     "straight_segments",
+    "stroke_wobble",
     "join_bent_pieces",
     "close_corners",
     "longest_on_band",
@@ -328,6 +329,48 @@ def straight_segments(
         p2 = np.array([x2, y2]) + n * (k0 + 0.5 * k1)
         segs[i] = _extend(p1, p2, pts, tol=extend_px, gap=3.0)
     return segs[keep]
+
+
+def stroke_wobble(segments: np.ndarray, centreline: np.ndarray, *, strip_px: float,
+                  min_length: float) -> float:
+    """How far a drawing's straight strokes wander off their lines (pixels): the median,
+    over the segments at least ``min_length`` long, of the largest offset (90th
+    percentile) of the centre-line points within half ``strip_px`` of a segment (away
+    from its ends; a parallel stroke close by stays out) from the straight line fitted
+    to them, offsets up to that half strip; 0 without such segments.
+
+    A ruled stroke's centre line stays within about half a pixel of its line (the pixel
+    grid); a hand's wobbles by its amplitude.
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 120.0)
+    >>> wavy = np.stack([x, 50 + 2 * np.sin(x / 12)], axis=1)
+    >>> ruled = np.stack([x, np.full_like(x, 50.0)], axis=1)
+    >>> seg = np.array([[0.0, 50, 119, 50]])
+    >>> [round(stroke_wobble(seg, pts, strip_px=5, min_length=40), 1) for pts in (wavy, ruled)]
+    [2.2, 0.0]
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    pts = np.asarray(centreline, dtype=np.float64).reshape(-1, 2)
+    found = []
+    for x1, y1, x2, y2 in segs:
+        d = np.array([x2 - x1, y2 - y1])
+        length = float(np.hypot(*d))
+        if length < min_length:
+            continue
+        u = d / length
+        rel = pts - (x1, y1)
+        t, off = rel @ u, rel @ np.array([-u[1], u[0]])
+        margin = min(1.5 * strip_px, 0.2 * length)
+        sel = (np.abs(off) <= 0.5 * strip_px) & (t >= margin) & (t <= length - margin)
+        if sel.sum() < 10:
+            continue
+        tn = t[sel] / length
+        k1, k0 = _polyfit(tn, off[sel], 1)
+        res = np.abs(off[sel] - (k1 * tn + k0))
+        found.append(float(np.percentile(res[res <= 0.5 * strip_px], 90)))
+    return float(np.median(found)) if found else 0.0
 
 
 def join_bent_pieces(
