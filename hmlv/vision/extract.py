@@ -164,9 +164,10 @@ GAP_STROKES, GAP_REL = 4.0, 0.5
 #: ... on clean paper: images whose measured Gaussian noise is below this sigma (grey
 #: levels)
 CLEAN_MAX_SIGMA = 1.0
-#: drawings: bridges over the gaps of broken strokes reach at most this share of the
-#: image diagonal (:func:`_bridged`)
-BRIDGE_MAX_REL = 0.04
+#: drawings: bridges over the gaps of broken strokes reach this many times the typical
+#: gap between facing stroke ends (pen lifts vary in length, and two may run into one),
+#: and at most this share of the image diagonal (:func:`_bridged`)
+BRIDGE_GAP_FACTOR, BRIDGE_MAX_REL = 3.0, 0.04
 #: scenes: Douglas-Peucker tolerance, largest RMS distance and bow of polygon sides
 POLY_EPSILON_PX, POLY_RMS_PX, POLY_SAGITTA_PX = 2.0, 1.0, 0.7
 #: scenes: faint steps between two flat faces (two evenly lit faces of one box):
@@ -431,7 +432,8 @@ def _bridged(band: np.ndarray, closed: np.ndarray, ridge: np.ndarray,
     (:func:`~hmlv.vision.operators.stroke_gaps.bridge_gaps`), and the closed band's
     ridge.  The band's width is measured on its ridge; bridges reach at least
     :data:`GAP_STROKES` stroke widths and at most :data:`BRIDGE_MAX_REL` of the image
-    diagonal, as far as twice the typical gap between facing stroke ends."""
+    diagonal, as far as :data:`BRIDGE_GAP_FACTOR` times the typical gap between facing
+    stroke ends."""
     dist = cv2.distanceTransform(closed, distanceType=cv2.DIST_L2, maskSize=3)
     values = dist[ridge]
     if not values.size:
@@ -441,7 +443,7 @@ def _bridged(band: np.ndarray, closed: np.ndarray, ridge: np.ndarray,
         [band, closed], closed, ridge, width_px=width,
         least_px=GAP_STROKES * estimate.stroke_px,
         most_px=BRIDGE_MAX_REL * estimate.diagonal_px * zoom,
-        thickness=max(1, round(width - 1.0)))
+        thickness=max(1, round(width - 1.0)), factor=BRIDGE_GAP_FACTOR)
     return band, closed, (ridge_map(closed) if count else ridge)
 
 

@@ -191,11 +191,12 @@ def gap_reach(links: list, *, least_px: float, most_px: float, factor: float = 2
 
 def bridge_gaps(maps: list[np.ndarray], closed: np.ndarray, ridge: np.ndarray, *,
                 width_px: float, least_px: float, most_px: float,
-                thickness: int) -> tuple[list[np.ndarray], int]:
+                thickness: int, factor: float = 2.0) -> tuple[list[np.ndarray], int]:
     """Draw bridges over the gaps of broken strokes into copies of ``maps``.
 
     Ends (:func:`stroke_ends` on ``closed``) are linked by :func:`gap_links` within
-    ``most_px``; the reach actually allowed is :func:`gap_reach` of those links; links
+    ``most_px``; the reach actually allowed is :func:`gap_reach` of those links (with
+    ``factor``); links
     are taken cheapest first, each end at most once, and only where some of the way is
     off the band (a gap, not a stroke already drawn); an end left over is bridged to
     the band where a ray from it meets the band again within that reach
@@ -213,7 +214,7 @@ def bridge_gaps(maps: list[np.ndarray], closed: np.ndarray, ridge: np.ndarray, *
     if len(points) < 2:
         return maps, 0
     links = gap_links(points, dirs, reach_px=most_px)
-    reach = gap_reach(links, least_px=least_px, most_px=most_px)
+    reach = gap_reach(links, least_px=least_px, most_px=most_px, factor=factor)
     used = np.zeros(len(points), dtype=bool)
     paths = []
     h, w = closed.shape[:2]
