@@ -554,7 +554,8 @@ def extract_command(image, preset, relaxed, roi, settings, output):
 @click.option("--style", default=None,
               help="A drawing style family (see docs/detection-protocol.md): thin-aa, thick, "
                    "coloured-ink, filled, hand-drawn, small, front-bases, salt-pepper, "
-                   "gaussian, rgb, jpeg, mixed, mpl-lines, mpl-filled, mpl-hand, mpl-noisy. "
+                   "gaussian, mpl-lines, rough-sketch, rgb, jpeg, mixed, mpl-filled, mpl-hand, "
+                   "mpl-noisy. "
                    "Only -n, --seed and --size combine with it.")
 @click.pass_context
 @handle_errors
