@@ -55,6 +55,7 @@ from hmlv.vision.operators.ellipses import (
     centreline_groups,
     centreline_points,
     chord_segments,
+    closing_halves,
     erase_sectors,
     erase_segments,
     fit_sectors,
@@ -513,6 +514,16 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
         sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
                                       max_residual_px=ep.max_residual_px * zoom,
                                       max_residual_rel=ep.max_residual_rel, ridge=maps.ridge)
+        found = closing_halves(sectors, segs, maps.ridge, reach_px=SNAP_PX * s,
+                               max_residual_px=ep.max_residual_px * zoom,
+                               max_residual_rel=ep.max_residual_rel,
+                               min_axis_px=MIN_AXIS_PX * zoom)
+        if found:
+            sectors = sectors + found
+            segs = segs[~lines_on_sectors(segs, found, tol_px=2.0 * zoom)]
+        # a half's vertices can slide back along lines that run on past them
+        segs = snap_to_sectors(segs, sectors, reach_px=SNAP_PX * s,
+                               tol_px=(2.0 * ARC_SUPPORT_PX + 1.0) * zoom)
     segs = split_at_junctions(segs, tol_px=tol.meet_px * zoom, tol_rel=tol.meet_rel,
                               min_piece_px=2.0 * STRIP_PX * s, min_angle_deg=min_angle)
     return Primitives(segs, sectors, band)

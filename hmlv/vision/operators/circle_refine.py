@@ -18,6 +18,7 @@ import math
 import cv2
 import numpy as np
 
+from hmlv.vision.operators.ellipses import fit_ellipse
 from hmlv.vision.operators.filters import nonzero_yx
 
 __all__ = ["refine_circle", "refine_circles", "supported_circles"]
@@ -79,7 +80,7 @@ def refine_circle(
     support = pts[np.abs(dist - rad) <= tol_px]
     cover = hits / n_bins
     if len(support) >= 6:
-        (ex, ey), (w, h), ang = cv2.fitEllipse(support.astype(np.float32))
+        (ex, ey), (w, h), ang = fit_ellipse(cv2.fitEllipse, support.astype(np.float32))
         a, b = w / 2.0, h / 2.0
         if a < b:
             a, b, ang = b, a, ang + 90.0

@@ -18,6 +18,7 @@ from hmlv.vision.operators.filters import nonzero_yx
 
 __all__ = [
     "fit_sectors",
+    "fit_ellipse",
     "centreline_groups",
     "centreline_points",
     "arc_extent",
@@ -32,6 +33,7 @@ __all__ = [
     "arc_coverage",
     "snap_to_sectors",
     "halves_on_line_ends",
+    "closing_halves",
     "split_at_diameters",
     "thin",
     "junctions",
@@ -159,6 +161,23 @@ def arc_extent(
     return start, end
 
 
+#: the seed of OpenCV's random generator before every ellipse fit (see
+#: :func:`fit_ellipse`)
+FIT_RNG_SEED = 12345
+
+
+def fit_ellipse(method, points: np.ndarray):
+    """``method(points)`` (one of ``cv2.fitEllipse``, ``cv2.fitEllipseAMS``,
+    ``cv2.fitEllipseDirect``) with OpenCV's random generator seeded first.
+
+    On nearly straight points the three fits perturb them with draws from OpenCV's
+    generator of the calling thread; seeded with :data:`FIT_RNG_SEED` before each fit,
+    a fit depends on its points only, not on the fits made before it.
+    """
+    cv2.setRNGSeed(FIT_RNG_SEED)
+    return method(points)
+
+
 def _fit_points(points: np.ndarray):
     """Best of OpenCV's three ellipse fits (AMS, direct, plain) by :func:`ellipse_residual`.
 
@@ -171,7 +190,7 @@ def _fit_points(points: np.ndarray):
     best, best_res = None, np.inf
     for method in (cv2.fitEllipseAMS, cv2.fitEllipseDirect, cv2.fitEllipse):
         try:
-            (cx, cy), (w, h), ang = method(pts)
+            (cx, cy), (w, h), ang = fit_ellipse(method, pts)
         except cv2.error:  # an algebraic fit can fail to converge on degenerate points
             continue
         a, b = w / 2.0, h / 2.0
@@ -1068,19 +1087,19 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     out = []
     for sec in sectors:
         if not sec.full:
-            drawn = None
+            drawn = whole = None
             if ridge is not None:
                 r = 2.0 * sec.axes[0] + reach_px
                 x0, y0 = (max(0, math.floor(c - r)) for c in sec.center)
                 x1, y1 = (math.ceil(c + r) + 1 for c in sec.center)
                 ys, xs = nonzero_yx(ridge[y0:y1, x0:x1])
-                drawn = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
+                drawn = whole = np.stack([xs + x0, ys + y0], axis=1).astype(np.float64)
                 # the lines' own strokes are no part of the curve
                 for seg in segs:
                     if len(drawn):
                         drawn = drawn[_segment_distance(drawn, seg) > reach_px / 8.0]
             half = _half_on_ends(sec, ends, away, owner, reach_px, max_residual_px,
-                                 max_residual_rel, drawn)
+                                 max_residual_rel, drawn, whole)
             if half is not None:
                 center, axes, angle, arc = half
                 start, end = arc_extent(arc, center, axes, angle, bin_deg=1.0)
@@ -1089,11 +1108,150 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     return out
 
 
+def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarray, *,
+                   reach_px: float, max_residual_px: float, max_residual_rel: float,
+                   min_axis_px: float) -> list[Sector]:
+    """Half ellipses that close two lines where no sector does: new sectors.
+
+    A cylinder's bottom or a cone's base whose curve was lost (cut short where the
+    lines that run smoothly into it were erased, then read as short lines) still lies
+    on the drawing between the two lines' ends.  Each pair of ends of two different
+    segments, the lines leaving the chord between them steeply on one side
+    (:data:`SIDE_MIN_DEG`) and towards each other or in parallel, the chord at least
+    ``2 min_axis_px`` long and no segment lying along it, no other segment of
+    :data:`CORNER_REL` of the chord or longer within ``reach_px / 8`` of an end (a
+    corner) and no sector's two vertices
+    on the lines by the ends already, is tried as in :func:`halves_on_line_ends`
+    (:func:`_half_on_drawing`) on the centre-line points of ``ridge`` off the two lines
+    (farther than ``reach_px / 8``).  A half is kept when its minor semi-axis is at least
+    ``min_axis_px`` and :data:`FLAT_REL` of the chord, and the RMS distance of its points
+    at most ``max_residual_px + max_residual_rel * b``; of the halves sharing an end,
+    the best fitting.  Halves that :func:`merge_sectors` would take for a sector found
+    already, or whose other half lies on the drawing (within ``reach_px / 8``) along
+    :data:`BACK_COVER` of it, are left out.
+
+    Returns
+    -------
+    list of Sector
+        The new half sectors (``full=False``).
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if len(segs) < 2:
+        return []
+    ends = np.vstack([segs[:, :2], segs[:, 2:]])
+    away = np.vstack([segs[:, 2:] - segs[:, :2], segs[:, :2] - segs[:, 2:]])
+    owner = np.concatenate([np.arange(len(segs)), np.arange(len(segs))])
+    tol = reach_px / 8.0
+    vertices = [sec.vertices() for sec in sectors]
+    ys, xs = nonzero_yx(ridge)
+    points = np.stack([xs, ys], axis=1).astype(np.float64)
+    r = max(1, math.ceil(tol))
+    support = cv2.dilate(ridge.astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8)) > 0
+    corner = _corner_length(ends, owner, segs, tol)
+    i, j = np.triu_indices(len(ends), k=1)
+    chord = ends[j] - ends[i]
+    span = np.hypot(chord[:, 0], chord[:, 1])
+    keep = (owner[i] != owner[j]) & (span >= 2.0 * min_axis_px)
+    keep &= np.maximum(corner[i], corner[j]) < CORNER_REL * span
+    keep &= (away[i] * away[j]).sum(axis=1) > 0.0        # parallel or converging
+    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / np.maximum(span, 1e-12)[:, None]
+    si, sj = (away[i] * normal).sum(axis=1), (away[j] * normal).sum(axis=1)
+    steep = math.sin(math.radians(SIDE_MIN_DEG))
+    li = np.maximum(np.hypot(away[i, 0], away[i, 1]), 1e-12)
+    lj = np.maximum(np.hypot(away[j, 0], away[j, 1]), 1e-12)
+    keep &= (si * sj > 0) & (np.abs(si) / li >= steep) & (np.abs(sj) / lj >= steep)
+    found = []
+    for m in np.flatnonzero(keep).tolist():
+        p1, p2 = ends[i[m]], ends[j[m]]
+        lines = segs[[owner[i[m]], owner[j[m]]]]
+        if any(_on_lines(v, p1, p2, lines, reach_px, tol) for v in vertices):
+            continue
+        if _segment_along(segs, p1, p2, tol):
+            continue
+        a = span[m] / 2.0
+        mid = (p1 + p2) / 2.0
+        near = points[(np.abs(points - mid) <= 2.0 * a + 2.0).all(axis=1)]
+        if len(near) < 8:
+            continue
+        whole = near
+        for k in (owner[i[m]], owner[j[m]]):
+            near = near[_segment_distance(near, segs[k]) > tol]
+        half = _half_on_drawing(near, p1, p2, away[[i[m], j[m]]], whole, max_residual_px)
+        if half is None:
+            continue
+        fit, arc, fitted = half
+        b = fit[1][1]
+        if b < max(min_axis_px, FLAT_REL * 2.0 * fit[1][0]):
+            continue
+        res = float(np.sqrt(np.mean(_point_distance(fitted, *fit) ** 2)))
+        if res <= max_residual_px + max_residual_rel * b and not _polyline(fitted, *fit):
+            found.append((res, i[m], j[m], fit, arc))
+    out, used = [], set()
+    for _, e1, e2, fit, arc in sorted(found, key=lambda q: q[0]):
+        if e1 in used or e2 in used:
+            continue
+        used |= {e1, e2}
+        start, end = arc_extent(arc, *fit, bin_deg=1.0)
+        half = Sector(fit[0], fit[1], fit[2], start, end, False)
+        # a curve found already (a wheel's circle touched by two lines) is no new half,
+        # and neither is one whose back is drawn too (a closed curve)
+        back = arc_coverage(support, fit[0], fit[1], fit[2], end, start + 360.0)
+        if back < BACK_COVER and len(merge_sectors([*sectors, half])) > len(sectors):
+            out.append(half)
+    return out
+
+
+#: a closing half (:func:`closing_halves`) whose other half lies on the drawing along
+#: this share of it or more is part of a closed curve
+BACK_COVER = 0.5
+
+
+#: a line end where another segment at least this share of the chord long meets the
+#: line is a corner (a square's, a triangle's), closed by that segment
+CORNER_REL = 0.75
+
+
+def _corner_length(ends: np.ndarray, owner: np.ndarray, segs: np.ndarray,
+                   tol: float) -> np.ndarray:
+    """For each line end, the length of the longest other segment within ``tol`` of it
+    (0 where none is), ``float[len(ends)]``."""
+    p, d = segs[None, :, :2], segs[None, :, 2:] - segs[None, :, :2]
+    rel = ends[:, None, :] - p
+    t = np.clip((rel * d).sum(axis=2) / np.maximum((d * d).sum(axis=2), 1e-12), 0.0, 1.0)
+    gap = np.hypot(*np.moveaxis(rel - t[..., None] * d, 2, 0))
+    gap[np.arange(len(ends)), owner] = np.inf
+    length = np.hypot(d[0, :, 0], d[0, :, 1])
+    return np.where(gap <= tol, length[None, :], 0.0).max(axis=1)
+
+
+def _on_lines(v: np.ndarray, p1: np.ndarray, p2: np.ndarray, lines: np.ndarray,
+              reach_px: float, tol: float) -> bool:
+    """Whether the two vertices ``v`` of a sector lie on the two ``lines`` within ``tol``,
+    each within ``reach_px`` of the line's end ``p1``, ``p2`` (either way round)."""
+    def on(u: np.ndarray, end: np.ndarray, line: np.ndarray) -> bool:
+        return (math.hypot(*(u - end)) <= reach_px
+                and float(_segment_distance(u[None, :], line)[0]) <= tol)
+    return ((on(v[0], p1, lines[0]) and on(v[1], p2, lines[1]))
+            or (on(v[0], p2, lines[1]) and on(v[1], p1, lines[0])))
+
+
+def _segment_along(segs: np.ndarray, p1: np.ndarray, p2: np.ndarray, tol: float) -> bool:
+    """Whether a segment lies along the chord ``p1 p2`` (both its ends within ``tol`` of
+    the chord) over half of it or more: a straight side closes the two lines."""
+    chord = np.concatenate([p1, p2])
+    d1 = _segment_distance(segs[:, :2], chord)
+    d2 = _segment_distance(segs[:, 2:], chord)
+    along = (d1 <= tol) & (d2 <= tol)
+    length = np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1])
+    return bool((along & (length >= 0.5 * math.hypot(*(p2 - p1)))).any())
+
+
 def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.ndarray,
                   reach_px: float, max_residual_px: float, max_residual_rel: float,
-                  drawn: np.ndarray | None = None):
+                  drawn: np.ndarray | None = None, whole: np.ndarray | None = None):
     """``(center, axes, angle, arc points)`` of the best half ellipse of
-    :func:`halves_on_line_ends` for one sector, or ``None``."""
+    :func:`halves_on_line_ends` for one sector, or ``None`` (``drawn``: the drawing's
+    centre-line points off the lines, ``whole``: all of them)."""
     arc = sec.arc_points(64)
     f = _to_frame(ends, sec.center, sec.angle)
     # a broken arc may be fitted on a piece only: its ellipse can be half as long
@@ -1107,13 +1265,16 @@ def _half_on_ends(sec: Sector, ends: np.ndarray, away: np.ndarray, owner: np.nda
                 continue
             found = None
             if drawn is not None and len(drawn):
-                found = _half_on_drawing(drawn, ends[i], ends[j], away[[i, j]])
+                found = _half_on_drawing(drawn, ends[i], ends[j], away[[i, j]],
+                                         whole, max_residual_px)
             if found is None:
                 found = _half_through(arc, ends[i], ends[j], away[[i, j]])
             if found is None:
                 continue
-            half, inner = found
-            res = float(np.sqrt(np.mean(_point_distance(inner, *half) ** 2)))
+            half, inner = found[:2]
+            # the residual of the points the half was fitted on (the drawing's points
+            # added along it lie on it by construction)
+            res = float(np.sqrt(np.mean(_point_distance(found[-1], *half) ** 2)))
             if res <= max_residual_px + max_residual_rel * half[1][1] and res < best_res:
                 best, best_res, best_arc = half, res, inner
     if best is None:
@@ -1171,9 +1332,18 @@ def _half_axes(g: np.ndarray, a: float, mid: np.ndarray, angle: float):
 HALF_COVER = 0.7
 
 
-def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray):
+def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray,
+                     whole: np.ndarray | None = None, tol_px: float = 1.5):
     """The half ellipse with major axis ``p1 p2`` fitted on the drawing's centre-line
-    points (see :func:`halves_on_line_ends`) and those points, or ``None``."""
+    points (see :func:`halves_on_line_ends`) and those points, or ``None``.
+
+    A side line that runs smoothly into the curve (a cylinder's side, tangent to its
+    bottom ellipse at the vertex) is found longer than it is: its end lies past the
+    vertex, on the curve.  The vertices therefore slide back along the two lines
+    (:func:`_slide_back`) to where the half ellipse fits the curve's points best; the
+    drawing along the lines past the vertices (``whole``, within ``tol_px`` of the half
+    ellipse) then counts as the curve's.
+    """
     frame = _chord_frame(p1, p2)
     if frame is None:
         return None
@@ -1187,16 +1357,76 @@ def _half_on_drawing(drawn: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np
     if side == 0.0 or not _sides_leave(away, normal, side):
         return None
     inner = band & (g[:, 1] * side > 0)
-    half = _half_axes(g[inner], a, mid, angle)
+    fitted = drawn[inner]
+    half = _slide_back(fitted, p1, p2, away, side)
     if half is None:
         return None
-    b = half[1][1]
-    h = g[inner]
+    points = fitted
+    if whole is not None and len(whole):
+        (cx, cy), _, ang = half
+        h = _to_frame(whole, (cx, cy), ang)
+        on = (_point_distance(whole, *half) <= tol_px) & (h[:, 1] * side > 0)
+        points = np.unique(np.vstack([points, whole[on]]), axis=0)
+    (cx, cy), (a, b), ang = half
+    h = _to_frame(points, (cx, cy), ang)
     t = np.degrees(np.arctan2(np.clip(h[:, 1] * side / b, 0.0, None), h[:, 0] / a))
     bins = np.unique(np.minimum((t / 10.0).astype(int), 17))
     if len(bins) < HALF_COVER * 18:
         return None
-    return half, drawn[inner]
+    return half, points, fitted
+
+
+#: the vertices of :func:`_half_on_drawing` slide back along the lines by up to this
+#: share of the shorter line (and at most the half chord)
+SLIDE_REL = 0.4
+
+
+def _slide_back(points: np.ndarray, p1: np.ndarray, p2: np.ndarray, away: np.ndarray,
+                side: float):
+    """The half ellipse (:func:`_half_axes`) with major axis ``q1 q2``, ``q = p + s u``
+    (``u`` each line's direction from its end, ``s`` whole pixels from 0 up to
+    :data:`SLIDE_REL` of the shorter line), that fits ``points`` best (RMS distance), or
+    ``None``.  ``points`` lie on the ``side`` of ``p1 p2`` away from the lines (the side
+    of the chord frame of :func:`_chord_frame`).  All shifts at once: ``[shift, point]``.
+    """
+    length = np.maximum(np.hypot(away[:, 0], away[:, 1]), 1e-12)
+    units = away / length[:, None]
+    half_chord = float(np.hypot(*(p2 - p1))) / 2.0
+    shifts = np.arange(0.0, math.floor(min(SLIDE_REL * float(length.min()), half_chord)) + 1.0)
+    q1 = p1 + shifts[:, None] * units[0]
+    q2 = p2 + shifts[:, None] * units[1]
+    chord = q2 - q1
+    a = np.hypot(chord[:, 0], chord[:, 1]) / 2.0
+    # the normal of the unshifted chord frame, to keep the sides of every shift
+    r0 = math.radians(_chord_frame(p1, p2)[2])
+    n0 = np.array([-math.sin(r0), math.cos(r0)])
+    d = chord / np.maximum(2.0 * a, 1e-12)[:, None]
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    normal *= np.sign(normal @ n0)[:, None] + (normal @ n0 == 0)[:, None]
+    # the lines must leave every shifted chord steeply, on the side away from the bulge
+    sine = np.abs(normal @ away.T) / length[None, :]
+    ok = (a >= 1.0) & ((normal @ away.T) * side <= 0).all(axis=1) \
+        & (sine >= math.sin(math.radians(SIDE_MIN_DEG))).all(axis=1)
+    ok &= np.cumprod(ok).astype(bool)   # the first shift that fails ends the slide
+    if not ok.any():
+        return None
+    mid = (q1 + q2) / 2.0
+    rel = points[None, :, :] - mid[:, None, :]
+    gx = np.einsum("kij,kj->ki", rel, d)
+    gy = np.einsum("kij,kj->ki", rel, normal) * side
+    aa = np.maximum(a, 1e-12)[:, None]
+    w = np.clip(1.0 - (gx / aa) ** 2, 0.0, None) * (gy > 0)
+    b = np.sqrt((gy ** 2 * w).sum(axis=1) / np.maximum((w * w).sum(axis=1), 1e-12))
+    ok &= (b >= 1.0) & (b <= a)
+    if not ok.any():
+        return None
+    bb = np.maximum(b, 1e-12)[:, None]
+    value = (gx / aa) ** 2 + (gy / bb) ** 2 - 1.0
+    grad = np.maximum(np.hypot(2.0 * gx / aa ** 2, 2.0 * gy / bb ** 2), 1e-12)
+    res = np.sqrt(np.mean((value / grad) ** 2, axis=1))
+    k = int(np.argmin(np.where(ok, res, np.inf)))
+    angle = math.degrees(math.atan2(d[k, 1], d[k, 0])) % 180.0
+    return (float(mid[k, 0]), float(mid[k, 1])), (float(a[k]), float(b[k])), angle
 
 
 #: share of a sector's arc that must lie on the bulge's side of a candidate major axis
@@ -1286,9 +1516,8 @@ def chord_segments(
         if min(axes) < min_axis_px or max(axes) > max_axis_px:
             continue
         res = ellipse_residual(pts, center, axes, ang)
-        # each neighbour fitted anew for every segment: on nearly straight points
-        # cv2.fitEllipse draws on OpenCV's global random generator, so the number and
-        # order of the fits are part of the result
+        # each neighbour fitted anew for every segment (each fit is seeded: see
+        # fit_ellipse)
         alone = []
         for q in near:
             c, a, g = _fit_points(q)
