@@ -58,6 +58,7 @@ from hmlv.vision.operators.ellipses import (
     closing_halves,
     erase_sectors,
     erase_segments,
+    extend_by_chords,
     fit_sectors,
     halves_on_line_ends,
     lines_on_sectors,
@@ -511,6 +512,11 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
                          tol_px=tol.meet_px * zoom, min_angle_deg=min_angle)
     if sectors:
         ep = p.ellipses
+        sectors, taken = extend_by_chords(sectors, segs, maps.ridge, strip_px=STRIP_PX * s,
+                                          max_residual_px=ep.max_residual_px * zoom,
+                                          max_residual_rel=ep.max_residual_rel,
+                                          full_min_deg=FULL_MIN_DEG, bin_deg=BIN_DEG)
+        segs = segs[~taken]
         sectors = halves_on_line_ends(sectors, segs, reach_px=SNAP_PX * s,
                                       max_residual_px=ep.max_residual_px * zoom,
                                       max_residual_rel=ep.max_residual_rel, ridge=maps.ridge)

@@ -1,6 +1,7 @@
 """Half ellipses between two lines: the vertices slide back along sides that run on
 into the curve, a lost bottom is found between two free line ends, a square's side
-or a closed curve is no half, and ellipse fits do not depend on the fits before."""
+or a closed curve is no half; a curve's flat stretch taken for a line is given back;
+ellipse fits do not depend on the fits before."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pytest
 from hmlv.vision.geometry import Sector
 from hmlv.vision.operators.ellipses import (
     closing_halves,
+    extend_by_chords,
     fit_ellipse,
     halves_on_line_ends,
     ridge_map,
@@ -89,3 +91,23 @@ def test_an_ellipse_fit_of_nearly_straight_points_does_not_depend_on_earlier_dra
         cv2.randu(np.zeros(17, np.float32), 0.0, 1.0)
         results.append(fit_ellipse(method, pts))
     assert results[0] == results[1] == results[2]
+
+
+def test_a_flat_stretch_taken_for_a_line_is_given_back_to_its_curve():
+    # the ellipse's flat bottom stretch was found as a line: the sector covers the rest
+    drawing = _mask(lambda m: cv2.ellipse(m, (160, 120), (60, 25), 0, 0, 360, 255, 3))
+    arc = Sector((160.0, 118.0), (62.0, 28.0), 0.0, 140.0, 400.0, False)
+    flat = np.array([[130.0, 143.0, 190.0, 143.0]])
+    out, taken = extend_by_chords([arc], flat, ridge_map(drawing), strip_px=5.0,
+                                  max_residual_px=1.5, max_residual_rel=0.05)
+    assert taken.tolist() == [True]
+    assert out[0].full
+    assert math.dist(out[0].center, (160.0, 120.0)) <= 1.5
+    assert out[0].axes[1] == pytest.approx(25.0, abs=1.5)
+    # a diameter across the curve is no stretch of it
+    across = _mask(lambda m: (cv2.ellipse(m, (160, 120), (60, 25), 0, 0, 360, 255, 3),
+                              cv2.line(m, (100, 120), (220, 120), 255, 3)))
+    diameter = np.array([[102.0, 120.0, 218.0, 120.0]])
+    out, taken = extend_by_chords([arc], diameter, ridge_map(across), strip_px=5.0,
+                                  max_residual_px=1.5, max_residual_rel=0.05)
+    assert taken.tolist() == [False] and out == [arc]

@@ -34,6 +34,7 @@ __all__ = [
     "snap_to_sectors",
     "halves_on_line_ends",
     "closing_halves",
+    "extend_by_chords",
     "split_at_diameters",
     "thin",
     "junctions",
@@ -1106,6 +1107,103 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
                 sec = Sector(center, axes, angle, start, end, False)
         out.append(sec)
     return out
+
+
+def extend_by_chords(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarray, *,
+                     strip_px: float, max_residual_px: float, max_residual_rel: float,
+                     full_min_deg: float = 300.0, bin_deg: float = 10.0,
+                     rounds: int = 2) -> tuple[list[Sector], np.ndarray]:
+    """Open sectors refitted with the segments that are flat stretches of their curve.
+
+    A wobbly curve's flatter stretch (the front of a hand-drawn cylinder's top) is
+    found as a line and erased before the curves are fitted, so the sector covers only
+    the rest and its ellipse is off.  For each open sector, a segment with both ends
+    inside its ellipse grown by :data:`EXTEND_GROW` is tried: its centre-line points
+    (within ``strip_px`` of it) and the sector's own (within ``strip_px`` of its arc)
+    are fitted together (:func:`fit_ellipse`'s three fits, the best).  The fit is kept
+    when its RMS residual, and the segment's points' alone, are at most
+    ``max_residual_px + max_residual_rel * b`` and the arc the points cover (with the
+    drawing within :data:`EXTEND_ON_REL` of ``strip_px`` of the new ellipse) grows by
+    :data:`EXTEND_MIN_DEG` or more; the best such segment is taken (``rounds`` times at
+    most per sector) and is no line any more.
+
+    Returns
+    -------
+    (list of Sector, ndarray)
+        The sectors (refitted ones in place; ``full`` when they cover ``full_min_deg``)
+        and ``bool[n]``, the segments taken into them.
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    taken = np.zeros(len(segs), dtype=bool)
+    if not len(segs):
+        return list(sectors), taken
+    ys, xs = nonzero_yx(ridge)
+    points = np.stack([xs, ys], axis=1).astype(np.float64)
+    out = []
+    for sec in sectors:
+        for _ in range(rounds):
+            if sec.full:
+                break
+            grown = _extended(sec, segs, taken, points, strip_px, max_residual_px,
+                              max_residual_rel, bin_deg)
+            if grown is None:
+                break
+            k, (center, axes, angle), start, end = grown
+            taken[k] = True
+            sec = Sector(center, axes, angle, start, end, end - start >= full_min_deg)
+        out.append(sec)
+    return out, taken
+
+
+#: see :func:`extend_by_chords`: segment ends must lie inside the sector's ellipse with
+#: both semi-axes grown by this share ...
+EXTEND_GROW = 0.3
+#: ... and the joint fit's arc must be this many degrees longer than the sector's;
+#: the arc counts the drawing within this share of ``strip_px`` of the new ellipse
+EXTEND_MIN_DEG, EXTEND_ON_REL = 20.0, 0.4
+
+
+def _extended(sec: Sector, segs: np.ndarray, taken: np.ndarray, points: np.ndarray,
+              strip_px: float, max_residual_px: float, max_residual_rel: float,
+              bin_deg: float):
+    """``(segment, fit, start, end)`` of the best segment of :func:`extend_by_chords` for
+    one sector, or ``None``."""
+    a, b = sec.axes
+    reach = (1.0 + EXTEND_GROW) * a + strip_px
+    near = points[(np.abs(points - np.asarray(sec.center)) <= reach).all(axis=1)]
+    if len(near) < 10:
+        return None
+    f = _to_frame(near, sec.center, sec.angle)
+    t = np.degrees(np.arctan2(f[:, 1] / b, f[:, 0] / a)) % 360.0
+    own = near[(_point_distance(near, sec.center, sec.axes, sec.angle) <= strip_px)
+               & ((t - sec.start) % 360.0 <= sec.extent)]
+    if len(own) < 10:
+        return None
+    ends = _to_frame(np.vstack([segs[:, :2], segs[:, 2:]]), sec.center, sec.angle)
+    inside = ((ends[:, 0] / ((1.0 + EXTEND_GROW) * a)) ** 2
+              + (ends[:, 1] / ((1.0 + EXTEND_GROW) * b)) ** 2 <= 1.0)
+    candidates = np.flatnonzero(inside[: len(segs)] & inside[len(segs):] & ~taken)
+    best, best_res = None, np.inf
+    for k in candidates.tolist():
+        mine = near[_segment_distance(near, segs[k]) <= strip_px]
+        if len(mine) < 5:
+            continue
+        joint = np.unique(np.vstack([own, mine]), axis=0)
+        fit = _fit_points(joint)
+        center, (fa, fb), angle = fit
+        if not np.isfinite([fa, fb, *center]).all() or fb <= 0 or fa > 2.0 * a:
+            continue
+        bound = max_residual_px + max_residual_rel * fb
+        res = ellipse_residual(joint, *fit)
+        if res > bound or ellipse_residual(mine, *fit) > bound or res >= best_res:
+            continue
+        # the arc: the joint points and the drawing along the new ellipse
+        on = near[_point_distance(near, *fit) <= EXTEND_ON_REL * strip_px]
+        start, end = arc_extent(np.vstack([joint, on]), *fit, bin_deg=bin_deg)
+        if end - start < sec.extent + EXTEND_MIN_DEG:
+            continue
+        best, best_res = (k, fit, start, end), res
+    return best
 
 
 def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarray, *,
