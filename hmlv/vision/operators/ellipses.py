@@ -1060,8 +1060,12 @@ def halves_on_line_ends(sectors: list[Sector], segments: np.ndarray, *, reach_px
     drawing itself: its centre-line points farther than ``reach_px / 8`` from every
     segment, within the chord's span on the side where
     most of them lie (the bulge; the lines must leave on the other), from 1 px off the
-    chord to ``a`` away.  They must cover :data:`HALF_COVER` of the half ellipse's
-    parameter range, within the same residual bound.  A free fit of the bulge alone (its
+    chord to ``a`` away.  The vertices may slide back along the two lines (up to
+    :data:`SLIDE_REL` of the shorter), to where the half fits those points best: sides
+    tangent to the curve at its vertices are found running on along it.  With the
+    drawing along the half (within ``max_residual_px``) the points must cover
+    :data:`HALF_COVER` of the half ellipse's parameter range, and the points it was
+    fitted on lie within the same residual bound.  A free fit of the bulge alone (its
     ends erased with the lines) can be far off, and its arc then is no guide.
 
     Parameters
@@ -1215,7 +1219,11 @@ def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarra
     lines that run smoothly into it were erased, then read as short lines) still lies
     on the drawing between the two lines' ends.  Each pair of ends of two different
     segments, the lines leaving the chord between them steeply on one side
-    (:data:`SIDE_MIN_DEG`) and towards each other or in parallel, the chord at least
+    (:data:`SIDE_MIN_DEG`) and towards each other or in parallel, at angles with the
+    chord within :data:`MIRROR_DEG` of each other (the sides of a cone or a cylinder
+    are mirror images about the curve's minor axis), each line at least
+    :data:`SIDE_MIN_REL` of the chord long (of these, the :data:`MAX_PAIRS` most nearly
+    mirrored pairs), the chord at least
     ``2 min_axis_px`` long and no segment lying along it, no other segment of
     :data:`CORNER_REL` of the chord or longer within ``reach_px / 8`` of an end (a
     corner) and no sector's two vertices
@@ -1249,7 +1257,10 @@ def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarra
     i, j = np.triu_indices(len(ends), k=1)
     chord = ends[j] - ends[i]
     span = np.hypot(chord[:, 0], chord[:, 1])
+    length = np.hypot(away[:, 0], away[:, 1])
     keep = (owner[i] != owner[j]) & (span >= 2.0 * min_axis_px)
+    # a cone's side is at least half its base; a cylinder's seldom much shorter
+    keep &= np.minimum(length[i], length[j]) >= SIDE_MIN_REL * span
     keep &= np.maximum(corner[i], corner[j]) < CORNER_REL * span
     keep &= (away[i] * away[j]).sum(axis=1) > 0.0        # parallel or converging
     normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / np.maximum(span, 1e-12)[:, None]
@@ -1258,8 +1269,19 @@ def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarra
     li = np.maximum(np.hypot(away[i, 0], away[i, 1]), 1e-12)
     lj = np.maximum(np.hypot(away[j, 0], away[j, 1]), 1e-12)
     keep &= (si * sj > 0) & (np.abs(si) / li >= steep) & (np.abs(sj) / lj >= steep)
+    # a cone's or cylinder's sides lie symmetric about the curve's minor axis (where
+    # their axis projects): equal angles with the chord, within MIRROR_DEG
+    along = (chord / np.maximum(span, 1e-12)[:, None])
+    ci, cj = (away[i] * along).sum(axis=1) / li, -(away[j] * along).sum(axis=1) / lj
+    mirror = np.abs(np.degrees(np.arccos(np.clip(ci, -1.0, 1.0))
+                               - np.arccos(np.clip(cj, -1.0, 1.0))))
+    keep &= mirror <= MIRROR_DEG
+    # the most nearly mirrored pairs first, MAX_PAIRS at most (a noisy view holds many
+    # short strokes; each pair tried costs a fit)
+    tried = np.flatnonzero(keep)
+    tried = tried[np.argsort(mirror[tried], kind="stable")][:MAX_PAIRS]
     found = []
-    for m in np.flatnonzero(keep).tolist():
+    for m in tried.tolist():
         p1, p2 = ends[i[m]], ends[j[m]]
         lines = segs[[owner[i[m]], owner[j[m]]]]
         if any(_on_lines(v, p1, p2, lines, reach_px, tol) for v in vertices):
@@ -1299,6 +1321,13 @@ def closing_halves(sectors: list[Sector], segments: np.ndarray, ridge: np.ndarra
     return out
 
 
+#: the two lines of a closing half (:func:`closing_halves`) are each at least this share
+#: of its chord long ...
+SIDE_MIN_REL = 0.3
+#: ... and make angles with its chord that differ by at most this many degrees
+MIRROR_DEG = 20.0
+#: at most this many pairs of line ends are tried (:func:`closing_halves`)
+MAX_PAIRS = 48
 #: a closing half (:func:`closing_halves`) whose other half lies on the drawing along
 #: this share of it or more is part of a closed curve
 BACK_COVER = 0.5
