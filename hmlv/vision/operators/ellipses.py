@@ -1121,11 +1121,13 @@ def extend_by_chords(sectors: list[Sector], segments: np.ndarray, ridge: np.ndar
 
     A wobbly curve's flatter stretch (the front of a hand-drawn cylinder's top) is
     found as a line and erased before the curves are fitted, so the sector covers only
-    the rest and its ellipse is off.  For each open sector, a segment with both ends
+    the rest and its ellipse is off.  For each open sector covering at least
+    :data:`DETERMINED_DEG` (its own points hold its ellipse), a segment with both ends
     inside its ellipse grown by :data:`EXTEND_GROW` is tried: its centre-line points
     (within ``strip_px`` of it) and the sector's own (within ``strip_px`` of its arc)
     are fitted together (:func:`fit_ellipse`'s three fits, the best).  The fit is kept
-    when its RMS residual, and the segment's points' alone, are at most
+    when its major semi-axis and its centre are within :data:`EXTEND_GROW` of ``a`` of
+    the sector's, its RMS residual, and the segment's points' alone, are at most
     ``max_residual_px + max_residual_rel * b`` and the arc the points cover (with the
     drawing within :data:`EXTEND_ON_REL` of ``strip_px`` of the new ellipse) grows by
     :data:`EXTEND_MIN_DEG` or more; the best such segment is taken (``rounds`` times at
@@ -1146,7 +1148,7 @@ def extend_by_chords(sectors: list[Sector], segments: np.ndarray, ridge: np.ndar
     out = []
     for sec in sectors:
         for _ in range(rounds):
-            if sec.full:
+            if sec.full or sec.extent < DETERMINED_DEG:
                 break
             grown = _extended(sec, segs, taken, points, strip_px, max_residual_px,
                               max_residual_rel, bin_deg)
@@ -1160,7 +1162,8 @@ def extend_by_chords(sectors: list[Sector], segments: np.ndarray, ridge: np.ndar
 
 
 #: see :func:`extend_by_chords`: segment ends must lie inside the sector's ellipse with
-#: both semi-axes grown by this share ...
+#: both semi-axes grown by this share, and the joint fit's major semi-axis and centre
+#: stay within this share of ``a`` of the sector's ...
 EXTEND_GROW = 0.3
 #: ... and the joint fit's arc must be this many degrees longer than the sector's;
 #: the arc counts the drawing within this share of ``strip_px`` of the new ellipse
@@ -1195,8 +1198,10 @@ def _extended(sec: Sector, segs: np.ndarray, taken: np.ndarray, points: np.ndarr
         joint = np.unique(np.vstack([own, mine]), axis=0)
         fit = _fit_points(joint)
         center, (fa, fb), angle = fit
-        if not np.isfinite([fa, fb, *center]).all() or fb <= 0 or fa > 2.0 * a:
+        if not np.isfinite([fa, fb, *center]).all() or fb <= 0:
             continue
+        if abs(fa - a) > EXTEND_GROW * a or math.dist(center, sec.center) > EXTEND_GROW * a:
+            continue   # another curve, not this one's missing stretch
         bound = max_residual_px + max_residual_rel * fb
         res = ellipse_residual(joint, *fit)
         if res > bound or ellipse_residual(mine, *fit) > bound or res >= best_res:
