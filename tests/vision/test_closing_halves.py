@@ -111,3 +111,14 @@ def test_a_flat_stretch_taken_for_a_line_is_given_back_to_its_curve():
     out, taken = extend_by_chords([arc], diameter, ridge_map(across), strip_px=5.0,
                                   max_residual_px=1.5, max_residual_rel=0.05)
     assert taken.tolist() == [False] and out == [arc]
+
+
+def test_a_short_arc_does_not_take_a_line_into_another_ellipse():
+    # a short arc's ellipse is not held by its points: a line near it is no stretch of it
+    drawing = _mask(lambda m: (cv2.ellipse(m, (160, 150), (90, 60), 0, 200, 260, 255, 3),
+                               cv2.line(m, (90, 120), (140, 220), 255, 3)))
+    arc = Sector((160.0, 150.0), (90.0, 60.0), 0.0, 200.0, 260.0, False)
+    side = np.array([[90.0, 120.0, 140.0, 220.0]])
+    out, taken = extend_by_chords([arc], side, ridge_map(drawing), strip_px=5.0,
+                                  max_residual_px=1.5, max_residual_rel=0.05)
+    assert taken.tolist() == [False] and out == [arc]
