@@ -386,6 +386,26 @@ def test_is_translated_rejects_a_scaled_copy():
     assert ev("isTranslated", SQC, ls) is False
 
 
+#: a cube's top face seen from above at a slant: 100 px wide, foreshortened to 50 deep
+SQC_SLANT = SquareCorners(
+    CpairLStruct(cp((0.0, 0.0), (100.0, 0.0)), cp((0.0, 0.0), (0.0, 50.0))),
+    CpairLStruct(cp((100.0, 50.0), (0.0, 50.0)), cp((100.0, 50.0), (100.0, 0.0))),
+)
+
+
+@pytest.mark.parametrize("depth, expected", [(85.0, True), (98.0, True), (110.0, False)])
+def test_is_translated_bounds_the_shift_by_the_longest_side(depth, expected):
+    # the depth edges (85 px) outgrow the mean side (75 px) of a foreshortened face,
+    # never its width (100 px), the cube's edge
+    from hmlv.vision.routines.composites_vec import k_is_translated
+
+    ls = lstruct((0.0, depth), (100.0, depth), (0.0, 50.0 + depth))
+    assert ev("isTranslated", SQC_SLANT, ls) is expected
+    rows = np.asarray(ls.points()).reshape(1, 6)
+    fast = k_is_translated(np.asarray(SQC_SLANT.points()).reshape(1, 8), rows, TOL)
+    assert bool(fast[0, 0]) is expected
+
+
 def tex(contrast=10.0, homogeneity=0.5, side=100.0):
     contour = ((0.0, 0.0), (side, 0.0), (side, side), (0.0, side))
     return Texture(contour, {"contrast": contrast, "homogeneity": homogeneity})

@@ -278,19 +278,23 @@ def is_translated(squarecorners: SquareCorners | SquareFace, ls: LStruct, tol: T
     For some corner ``k`` of the square (and either orientation), the L's points
     ``(e1, v, e2)`` minus the corners ``(p[k-1], p[k], p[k+1])`` give three shifts; their
     mean ``t`` must fit each within ``r = meet_px + meet_rel * mean side`` and have
-    ``translate_min_rel * side <= |t| <= translate_max_rel * side``.  A box seen with
+    ``translate_min_rel * side <= |t| <= translate_max_rel * longest`` (``side`` the
+    square's mean side, ``longest`` its longest: a face seen obliquely is foreshortened
+    across, so its depth edges can outgrow its mean side, not its width).  A box seen with
     two faces shows one depth edge only: the L may also be ``p[k-1]`` and ``p[k]``
     moved by ``t`` with its other end on ``p[k]`` itself (within ``r``; the back edge
     and that depth edge), both moved points at least ``translate_min_rel * side``
     outside the square; see :func:`~.composites_vec.translations`.
     """
     p = squarecorners.points()
-    side = float(squarecorners.sides().mean())
+    sides = squarecorners.sides()
+    side = float(sides.mean())
     r = tol.meet_px + tol.meet_rel * side
     least = tol.translate_min_rel * side
+    most = tol.translate_max_rel * float(sides.max())
     for _, _, dev, t, beyond in translations(p, ls.points()):
         size = float(np.linalg.norm(t))
-        if dev <= r and least <= size <= tol.translate_max_rel * side and beyond >= least:
+        if dev <= r and least <= size <= most and beyond >= least:
             return True
     return False
 

@@ -137,12 +137,14 @@ def k_is_translated(S: np.ndarray, L: np.ndarray, tol: Tolerances) -> np.ndarray
     see :func:`~hmlv.vision.routines.composites.is_translated`)."""
     S = np.asarray(S, dtype=np.float64).reshape(-1, 4, 2)
     L = np.asarray(L, dtype=np.float64).reshape(-1, 3, 2)
-    side = np.linalg.norm(np.roll(S, -1, axis=1) - S, axis=2).mean(axis=1)[:, None]
+    sides = np.linalg.norm(np.roll(S, -1, axis=1) - S, axis=2)
+    side = sides.mean(axis=1)[:, None]
     r = tol.meet_px + tol.meet_rel * side
     out = np.zeros((len(S), len(L)), dtype=bool)
     least = tol.translate_min_rel * side
+    # a face seen obliquely is foreshortened across: its longest side is the box's edge
+    most = tol.translate_max_rel * sides.max(axis=1)[:, None]
     for _, _, dev, t, beyond in translations(S[:, None], L[None, :]):
         size = np.linalg.norm(t, axis=-1)
-        out |= ((dev <= r) & (size >= least) & (size <= tol.translate_max_rel * side)
-                & (beyond >= least))
+        out |= (dev <= r) & (size >= least) & (size <= most) & (beyond >= least)
     return out

@@ -83,7 +83,7 @@ class Tolerances:
     abut_px: float = 10.0
     #: isTranslated: smallest shift, relative to the mean side of the square
     translate_min_rel: float = 0.1
-    #: isTranslated: largest shift, relative to the mean side of the square
+    #: isTranslated: largest shift, relative to the longest side of the square
     translate_max_rel: float = 1.0
     #: isTexture: smallest region area (pixels squared)
     texture_min_area: float = 400.0
