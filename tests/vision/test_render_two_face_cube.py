@@ -116,3 +116,17 @@ def test_flat_steps_find_the_edge_between_two_evenly_lit_faces_only():
     # one grey level is shading's quantisation, not an edge
     assert not flat_steps(_evenly_lit_box(rng, 1), min_step=3.0, flat_ratio=0.5, flat_level=2.5,
                           reach_px=6.0)[60:160, 100:160].any()
+
+
+def test_flat_steps_find_faces_two_grey_levels_apart():
+    # a cube's top and front faces lit alike differ by two grey levels; anti-aliased and
+    # smoothed as a render is, the step peaks at about 3.3 Sobel units: it seeds an
+    # edge (min_step 3), one level (1.6) does not
+    for levels, found in ((2.0, True), (1.0, False)):
+        img = np.full((120, 160), 100.0, np.float32)
+        img[:, 80:] += levels
+        img = cv2.GaussianBlur(img, (0, 0), 1.5)
+        steps = flat_steps(img, min_step=3.0, flat_ratio=0.5, flat_level=2.5, reach_px=6.0)
+        ys, xs = np.nonzero(steps)
+        assert (len(xs) >= 100) is found
+        assert (np.abs(xs - 79.5) <= 1).all()

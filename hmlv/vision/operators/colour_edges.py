@@ -121,8 +121,9 @@ def drop_short_chains(edges: np.ndarray, min_pixels: int) -> np.ndarray:
     return np.where(keep[labels], edges, 0).astype(edges.dtype)
 
 
-#: high hysteresis threshold of :func:`flat_steps`, relative to its ``min_step``
-STEP_HIGH = 1.25
+#: low hysteresis threshold of :func:`flat_steps`, relative to its ``min_step``: an
+#: edge seeded by a step of ``min_step`` continues where the step fades a little
+STEP_LOW = 0.8
 
 
 def flat_steps(
@@ -137,12 +138,12 @@ def flat_steps(
 
     Canny on the image smoothed once more in floating point (Sobel of the channel
     with the largest gradient, L2 norm, so a diagonal step is no stronger than a
-    straight one) with hysteresis thresholds ``min_step`` and :data:`STEP_HIGH` times
-    it.  An edge pixel stays when on both sides, ``reach_px`` away along its gradient,
-    the image is flat, absolutely and *relative to the step*: the mean gradient
-    magnitude over 5 x 5 pixels there is at most ``flat_level`` and at most
-    ``flat_ratio`` times the pixel's own.  Within the flat
-    faces of a rendered object the gradient is nearly zero, so a step of a few grey
+    straight one) with hysteresis thresholds :data:`STEP_LOW` times ``min_step`` and
+    ``min_step``: a step of ``min_step`` seeds an edge.  An edge pixel stays when on
+    both sides, ``reach_px`` away along its gradient, the image is flat, absolutely
+    and *relative to the step*: the mean gradient magnitude over 5 x 5 pixels there
+    is at most ``flat_level`` and at most ``flat_ratio`` times the pixel's own.
+    Within the flat faces of a rendered object the gradient is nearly zero, so a step of a few grey
     levels to the next face stands out; on a textured table or a shaded (curved)
     surface the gradient beside an edge pixel is as large as its own.
 
@@ -151,9 +152,10 @@ def flat_steps(
     smooth : ndarray
         ``uint8[h, w, 3]`` (or ``[h, w]``) smoothed image.
     min_step : float
-        Low hysteresis threshold, Sobel units (about 1.5 per grey level of a step
-        smoothed as the scene pipeline smooths; a rendered shading's one-level
-        quantisation bands stay below 3).
+        Least step that seeds an edge (the high hysteresis threshold), Sobel units
+        (about 1.5 per grey level of a step smoothed as the scene pipeline smooths:
+        two faces two levels apart reach 3; a rendered shading's one-level
+        quantisation bands stay below 2).
     flat_ratio : float
         Largest mean gradient beside an edge pixel, relative to its own gradient.
     flat_level : float
@@ -205,8 +207,8 @@ def flat_steps(
     # rounded to the nearest and saturated, as np.rint and a clip to int16 would
     dx = cv2.multiply(gx, scale, dtype=cv2.CV_16S)
     dy = cv2.multiply(gy, scale, dtype=cv2.CV_16S)
-    edges = cv2.Canny(dx, dy, threshold1=float(min_step) * scale,
-                      threshold2=STEP_HIGH * float(min_step) * scale, L2gradient=True)
+    edges = cv2.Canny(dx, dy, threshold1=STEP_LOW * float(min_step) * scale,
+                      threshold2=float(min_step) * scale, L2gradient=True)
     # the mean gradient over 5 x 5 pixels (one pixel of a texture can be flat)
     level = cv2.blur(mag, (5, 5))
     # both samples lie within reach_px (rounded) of the pixel: where no flat level
