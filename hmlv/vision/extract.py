@@ -42,7 +42,12 @@ from hmlv.vision.io import as_grey
 from hmlv.vision.operators.circle_refine import refine_circles, supported_circles
 from hmlv.vision.operators.circles import hough_circles
 from hmlv.vision.operators.colour_corners import colour_corners
-from hmlv.vision.operators.colour_edges import canny_lab, drop_short_chains, flat_steps
+from hmlv.vision.operators.colour_edges import (
+    border_runs,
+    canny_lab,
+    drop_short_chains,
+    flat_steps,
+)
 from hmlv.vision.operators.corners import (
     add_junctions,
     eigen_corners,
@@ -322,7 +327,7 @@ def extract_layer0(
     colour = view.pixels if p.pipeline == "scene" and view.pixels.ndim == 3 else None
     maps = edge_maps(clean, estimate, p, colour)
     found = (drawing_primitives(maps, estimate, p, tol, view.zoom) if p.pipeline == "drawing"
-             else scene_primitives(maps, p, view.zoom))
+             else scene_primitives(maps, p, view.zoom, image_sides(view)))
     sectors = merge_sectors(found.sectors + circle_sectors(maps, estimate, p, view.zoom),
                             center_px=tol.same_center_px * view.zoom)
     if p.pipeline == "drawing":
@@ -527,12 +532,22 @@ def _stroke_scale(estimate: ImageEstimate) -> float:
     return min(MAX_STROKE_SCALE, max(1.0, estimate.stroke_px / STROKE_UNIT_PX))
 
 
-def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives:
+def image_sides(view: View) -> tuple[bool, bool, bool, bool]:
+    """Which sides (left, top, right, bottom) of the view are the full image's."""
+    h, w = view.pixels.shape[:2]
+    width, height = view.size
+    return (view.x0 == 0, view.y0 == 0, view.x0 + w / view.zoom >= width - 0.5,
+            view.y0 + h / view.zoom >= height - 0.5)
+
+
+def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float,
+                     sides: tuple[bool, bool, bool, bool] = (False,) * 4) -> Primitives:
     """Stage 5 for rendered and photographed scenes: exact curves, polygon sides.
 
     Curves standing alone are fitted and erased first; segments are the straight
     sides of Douglas-Peucker polygons of the thin edge chains (they end at corners;
-    with the faint steps between flat faces added, :data:`FLAT_STEP`),
+    with the faint steps between flat faces added, :data:`FLAT_STEP`, and the cut
+    sides of objects the image frame cuts on the ``sides`` that are the image's),
     merged, with sides contained in others dropped and (``line_merge.join_angle_deg``)
     sides continuing each other joined; chords of curves are dropped and the curves
     joined to lines fitted.
@@ -552,6 +567,9 @@ def scene_primitives(maps: EdgeMaps, p: VisionParams, zoom: float) -> Primitives
                            flat_level=FLAT_LEVEL, reach_px=FLAT_REACH_PX * zoom)
         steps = drop_short_chains(steps, round(p.hough_lines.min_length * zoom))
         thin = np.maximum(thin, steps)
+        if any(sides):
+            # an object the image frame cuts: its cut side is an edge too
+            thin = np.maximum(thin, border_runs(maps.colour, sides, zoom=zoom))
     raw = polygon_segments(
         thin, epsilon_px=POLY_EPSILON_PX * zoom,
         min_length=p.hough_lines.min_length * zoom, max_rms_px=POLY_RMS_PX * zoom,

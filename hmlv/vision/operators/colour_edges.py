@@ -14,6 +14,10 @@ outlines do: the texture regions of the ``real`` preset are delimited that way.
 faces of one box differ by a few grey levels): steps too weak for the image's Canny
 thresholds, kept only where the image is flat on both sides of them, which a table's
 texture or an object's shading never is.
+
+:func:`border_runs` closes the outline of an object the image frame cuts: where the
+colour along an image side changes to another and back, the stretch between is the
+object's cut side, an edge no operator sees.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains", "flat_steps"]
+__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains", "flat_steps", "border_runs"]
 
 
 def lab_chroma_image(
@@ -235,4 +239,89 @@ def flat_steps(
         keep &= ok
     out = np.zeros_like(edges)
     out[ys[keep], xs[keep]] = 255
+    return out
+
+
+#: :func:`border_runs`: least colour step (grey levels of the smoothed image), distance
+#: (pixels) either side of a point the step is measured over, shortest run, length of
+#: the stretches beyond a run it is compared with
+BORDER_STEP, BORDER_REACH_PX, BORDER_MIN_RUN_PX, BORDER_CONTEXT_PX = 12.0, 3, 15, 12
+#: :func:`border_runs`: largest colour spread (standard deviation) within a run,
+#: relative to its steps: an object's face is nearly flat, a textured table is not
+BORDER_FLAT_RATIO = 0.5
+
+
+def border_runs(
+    smooth: np.ndarray,
+    sides: tuple[bool, bool, bool, bool],
+    *,
+    zoom: float = 1.0,
+) -> np.ndarray:
+    """Edges along the image sides where an object the frame cuts meets them.
+
+    Along each chosen side (``left, top, right, bottom``; the sides of a region of
+    interest that are the image's own), one pixel in, the colour profile of the
+    smoothed image steps where an object's outline reaches the frame (the largest
+    channel difference over :data:`BORDER_REACH_PX` either side, at least
+    :data:`BORDER_STEP` levels, local maxima).  A run between two consecutive steps,
+    :data:`BORDER_MIN_RUN_PX` long or more, whose mean colour differs by the step from
+    the :data:`BORDER_CONTEXT_PX` beyond each end and whose spread is at most
+    :data:`BORDER_FLAT_RATIO` of those differences, is the object's cut side: its
+    pixels are marked, so the object's outline closes and its face has four sides.
+
+    Parameters
+    ----------
+    smooth : ndarray
+        ``uint8[h, w, 3]`` (or ``[h, w]``) smoothed image.
+    sides : tuple of bool
+        Which of ``left, top, right, bottom`` are image sides.
+    zoom : float
+        Scale of the view (lengths grow with it).
+
+    Returns
+    -------
+    ndarray
+        ``uint8[h, w]`` with 255 on the marked pixels.
+
+    Examples
+    --------
+    >>> img = np.full((60, 80, 3), 120, np.uint8)
+    >>> img[20:40, :30] = (200, 60, 60)                  # an object cut by the left side
+    >>> e = border_runs(img, (True, True, True, True))
+    >>> sorted(set(np.nonzero(e)[1].tolist())), int(e.sum() // 255) in range(18, 24)
+    ([1], True)
+    >>> int(border_runs(img, (False, True, True, True)).sum())
+    0
+    """
+    img = np.asarray(smooth, dtype=np.float32)
+    if img.ndim == 2:
+        img = img[..., None]
+    h, w = img.shape[:2]
+    out = np.zeros((h, w), np.uint8)
+    reach = max(1, round(BORDER_REACH_PX * zoom))
+    min_run = BORDER_MIN_RUN_PX * zoom
+    context = max(2, round(BORDER_CONTEXT_PX * zoom))
+    lines = ((img[:, 1], lambda a, b: (slice(a, b), 1)),
+             (img[1, :], lambda a, b: (1, slice(a, b))),
+             (img[:, w - 2], lambda a, b: (slice(a, b), w - 2)),
+             (img[h - 2, :], lambda a, b: (h - 2, slice(a, b))))
+    for chosen, (profile, where) in zip(sides, lines, strict=True):
+        n = len(profile)
+        if not chosen or n < 2 * (reach + context) + min_run:
+            continue
+        step = np.zeros(n)
+        step[reach:n - reach] = np.abs(profile[2 * reach:] - profile[:n - 2 * reach]).max(axis=1)
+        inner = step[1:-1]
+        peaks = (np.flatnonzero((inner >= BORDER_STEP) & (inner >= step[:-2])
+                                & (inner > step[2:])) + 1).tolist()
+        for a, b in zip(peaks[:-1], peaks[1:], strict=True):
+            if b - a < min_run or a - reach - context < 0 or b + reach + context > n:
+                continue
+            run = profile[a + reach:b - reach + 1]
+            mean = run.mean(axis=0)
+            before = profile[a - reach - context:a - reach].mean(axis=0)
+            after = profile[b + reach:b + reach + context].mean(axis=0)
+            change = min(float(np.abs(mean - before).max()), float(np.abs(mean - after).max()))
+            if change >= BORDER_STEP and float(run.std(axis=0).max()) <= BORDER_FLAT_RATIO * change:
+                out[where(a, b + 1)] = 255
     return out
