@@ -14,6 +14,10 @@ outlines do: the texture regions of the ``real`` preset are delimited that way.
 faces of one box differ by a few grey levels): steps too weak for the image's Canny
 thresholds, kept only where the image is flat on both sides of them, which a table's
 texture or an object's shading never is.
+
+:func:`border_runs` closes the outline of an object the image frame cuts: where the
+colour along an image side changes to another and back, the stretch between is the
+object's cut side, an edge no operator sees.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains", "flat_steps"]
+__all__ = ["lab_chroma_image", "canny_lab", "drop_short_chains", "flat_steps", "border_runs"]
 
 
 def lab_chroma_image(
@@ -121,8 +125,9 @@ def drop_short_chains(edges: np.ndarray, min_pixels: int) -> np.ndarray:
     return np.where(keep[labels], edges, 0).astype(edges.dtype)
 
 
-#: high hysteresis threshold of :func:`flat_steps`, relative to its ``min_step``
-STEP_HIGH = 1.25
+#: low hysteresis threshold of :func:`flat_steps`, relative to its ``min_step``: an
+#: edge seeded by a step of ``min_step`` continues where the step fades a little
+STEP_LOW = 0.8
 
 
 def flat_steps(
@@ -137,12 +142,12 @@ def flat_steps(
 
     Canny on the image smoothed once more in floating point (Sobel of the channel
     with the largest gradient, L2 norm, so a diagonal step is no stronger than a
-    straight one) with hysteresis thresholds ``min_step`` and :data:`STEP_HIGH` times
-    it.  An edge pixel stays when on both sides, ``reach_px`` away along its gradient,
-    the image is flat, absolutely and *relative to the step*: the mean gradient
-    magnitude over 5 x 5 pixels there is at most ``flat_level`` and at most
-    ``flat_ratio`` times the pixel's own.  Within the flat
-    faces of a rendered object the gradient is nearly zero, so a step of a few grey
+    straight one) with hysteresis thresholds :data:`STEP_LOW` times ``min_step`` and
+    ``min_step``: a step of ``min_step`` seeds an edge.  An edge pixel stays when on
+    both sides, ``reach_px`` away along its gradient, the image is flat, absolutely
+    and *relative to the step*: the mean gradient magnitude over 5 x 5 pixels there
+    is at most ``flat_level`` and at most ``flat_ratio`` times the pixel's own.
+    Within the flat faces of a rendered object the gradient is nearly zero, so a step of a few grey
     levels to the next face stands out; on a textured table or a shaded (curved)
     surface the gradient beside an edge pixel is as large as its own.
 
@@ -151,9 +156,10 @@ def flat_steps(
     smooth : ndarray
         ``uint8[h, w, 3]`` (or ``[h, w]``) smoothed image.
     min_step : float
-        Low hysteresis threshold, Sobel units (about 1.5 per grey level of a step
-        smoothed as the scene pipeline smooths; a rendered shading's one-level
-        quantisation bands stay below 3).
+        Least step that seeds an edge (the high hysteresis threshold), Sobel units
+        (about 1.5 per grey level of a step smoothed as the scene pipeline smooths:
+        two faces two levels apart reach 3; a rendered shading's one-level
+        quantisation bands stay below 2).
     flat_ratio : float
         Largest mean gradient beside an edge pixel, relative to its own gradient.
     flat_level : float
@@ -205,8 +211,8 @@ def flat_steps(
     # rounded to the nearest and saturated, as np.rint and a clip to int16 would
     dx = cv2.multiply(gx, scale, dtype=cv2.CV_16S)
     dy = cv2.multiply(gy, scale, dtype=cv2.CV_16S)
-    edges = cv2.Canny(dx, dy, threshold1=float(min_step) * scale,
-                      threshold2=STEP_HIGH * float(min_step) * scale, L2gradient=True)
+    edges = cv2.Canny(dx, dy, threshold1=STEP_LOW * float(min_step) * scale,
+                      threshold2=float(min_step) * scale, L2gradient=True)
     # the mean gradient over 5 x 5 pixels (one pixel of a texture can be flat)
     level = cv2.blur(mag, (5, 5))
     # both samples lie within reach_px (rounded) of the pixel: where no flat level
@@ -233,4 +239,89 @@ def flat_steps(
         keep &= ok
     out = np.zeros_like(edges)
     out[ys[keep], xs[keep]] = 255
+    return out
+
+
+#: :func:`border_runs`: least colour step (grey levels of the smoothed image), distance
+#: (pixels) either side of a point the step is measured over, shortest run, length of
+#: the stretches beyond a run it is compared with
+BORDER_STEP, BORDER_REACH_PX, BORDER_MIN_RUN_PX, BORDER_CONTEXT_PX = 12.0, 3, 15, 12
+#: :func:`border_runs`: largest colour spread (standard deviation) within a run,
+#: relative to its steps: an object's face is nearly flat, a textured table is not
+BORDER_FLAT_RATIO = 0.5
+
+
+def border_runs(
+    smooth: np.ndarray,
+    sides: tuple[bool, bool, bool, bool],
+    *,
+    zoom: float = 1.0,
+) -> np.ndarray:
+    """Edges along the image sides where an object the frame cuts meets them.
+
+    Along each chosen side (``left, top, right, bottom``; the sides of a region of
+    interest that are the image's own), one pixel in, the colour profile of the
+    smoothed image steps where an object's outline reaches the frame (the largest
+    channel difference over :data:`BORDER_REACH_PX` either side, at least
+    :data:`BORDER_STEP` levels, local maxima).  A run between two consecutive steps,
+    :data:`BORDER_MIN_RUN_PX` long or more, whose mean colour differs by the step from
+    the :data:`BORDER_CONTEXT_PX` beyond each end and whose spread is at most
+    :data:`BORDER_FLAT_RATIO` of those differences, is the object's cut side: its
+    pixels are marked, so the object's outline closes and its face has four sides.
+
+    Parameters
+    ----------
+    smooth : ndarray
+        ``uint8[h, w, 3]`` (or ``[h, w]``) smoothed image.
+    sides : tuple of bool
+        Which of ``left, top, right, bottom`` are image sides.
+    zoom : float
+        Scale of the view (lengths grow with it).
+
+    Returns
+    -------
+    ndarray
+        ``uint8[h, w]`` with 255 on the marked pixels.
+
+    Examples
+    --------
+    >>> img = np.full((60, 80, 3), 120, np.uint8)
+    >>> img[20:40, :30] = (200, 60, 60)                  # an object cut by the left side
+    >>> e = border_runs(img, (True, True, True, True))
+    >>> sorted(set(np.nonzero(e)[1].tolist())), int(e.sum() // 255) in range(18, 24)
+    ([1], True)
+    >>> int(border_runs(img, (False, True, True, True)).sum())
+    0
+    """
+    img = np.asarray(smooth, dtype=np.float32)
+    if img.ndim == 2:
+        img = img[..., None]
+    h, w = img.shape[:2]
+    out = np.zeros((h, w), np.uint8)
+    reach = max(1, round(BORDER_REACH_PX * zoom))
+    min_run = BORDER_MIN_RUN_PX * zoom
+    context = max(2, round(BORDER_CONTEXT_PX * zoom))
+    lines = ((img[:, 1], lambda a, b: (slice(a, b), 1)),
+             (img[1, :], lambda a, b: (1, slice(a, b))),
+             (img[:, w - 2], lambda a, b: (slice(a, b), w - 2)),
+             (img[h - 2, :], lambda a, b: (h - 2, slice(a, b))))
+    for chosen, (profile, where) in zip(sides, lines, strict=True):
+        n = len(profile)
+        if not chosen or n < 2 * (reach + context) + min_run:
+            continue
+        step = np.zeros(n)
+        step[reach:n - reach] = np.abs(profile[2 * reach:] - profile[:n - 2 * reach]).max(axis=1)
+        inner = step[1:-1]
+        peaks = (np.flatnonzero((inner >= BORDER_STEP) & (inner >= step[:-2])
+                                & (inner > step[2:])) + 1).tolist()
+        for a, b in zip(peaks[:-1], peaks[1:], strict=True):
+            if b - a < min_run or a - reach - context < 0 or b + reach + context > n:
+                continue
+            run = profile[a + reach:b - reach + 1]
+            mean = run.mean(axis=0)
+            before = profile[a - reach - context:a - reach].mean(axis=0)
+            after = profile[b + reach:b + reach + context].mean(axis=0)
+            change = min(float(np.abs(mean - before).max()), float(np.abs(mean - after).max()))
+            if change >= BORDER_STEP and float(run.std(axis=0).max()) <= BORDER_FLAT_RATIO * change:
+                out[where(a, b + 1)] = 255
     return out
