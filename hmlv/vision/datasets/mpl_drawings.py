@@ -45,7 +45,6 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from matplotlib import patches as mpatches
@@ -57,9 +56,9 @@ from matplotlib.lines import Line2D
 
 from hmlv.errors import ConfigError, did_you_mean
 
-from .files import write_png
+from .image_sets import balanced, write_image_set
 from .noise import apply_noise, format_noise, parse_noise
-from .truth import TruthImage, TruthObject, TruthSet, write_truth
+from .truth import TruthImage, TruthObject, TruthSet
 
 __all__ = ["MplSpec", "MPL_LABELS", "draw_mpl_image", "generate_mpl_set"]
 
@@ -571,24 +570,12 @@ def generate_mpl_set(
         What ``outdir/truth.json`` holds.
     """
     spec = spec or MplSpec()
-    if n_images < 0:
-        raise ConfigError("the number of images must be non-negative")
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    total = n_images * spec.n_objects
-    tiled = [spec.classes[i % len(spec.classes)] for i in range(total)]
-    order = rng.permutation(total) if total else []
-    labels = [tiled[i] for i in order]
-    entries = []
-    for i in range(n_images):
+    labels = balanced(spec.classes, max(0, n_images) * spec.n_objects, rng)
+
+    def draw(i: int, name: str) -> tuple[np.ndarray, TruthImage]:
         image_spec = spec if vary is None else vary(spec, rng)
         chunk = labels[i * spec.n_objects:(i + 1) * spec.n_objects]
         image, objects, noise = draw_mpl_image(image_spec, rng, chunk)
-        name = f"{prefix}{i:04d}.png"
-        write_png(outdir / name, image)
-        entries.append(TruthImage(name, objects, noise, "front"))
-        if progress is not None:
-            progress(1)
-    truth = TruthSet(tuple(entries))
-    write_truth(outdir / "truth.json", truth)
-    return truth
+        return image, TruthImage(name, objects, noise, "front")
+
+    return write_image_set(outdir, n_images, draw, prefix=prefix, progress=progress)

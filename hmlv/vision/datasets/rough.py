@@ -22,14 +22,13 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import cv2
 import numpy as np
 
 from hmlv.errors import ConfigError
 
-from .files import write_png
+from .image_sets import balanced, write_image_set
 from .shapes import (
     SYNTHETIC_LABELS,
     Arc,
@@ -40,7 +39,7 @@ from .shapes import (
     shape_extent,
     translate_shape,
 )
-from .truth import TruthImage, TruthObject, TruthSet, write_truth
+from .truth import TruthImage, TruthObject, TruthSet
 
 __all__ = ["RoughSpec", "draw_rough", "generate_rough_set"]
 
@@ -290,24 +289,13 @@ def generate_rough_set(outdir: str | os.PathLike, n_images: int, rng: np.random.
         What ``outdir/truth.json`` holds.
     """
     spec = spec or RoughSpec()
-    if n_images < 0:
-        raise ConfigError("the number of images must be non-negative")
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    total = n_images * spec.n_objects
-    labels = [spec.classes[i % len(spec.classes)] for i in range(total)]
-    labels = [labels[i] for i in rng.permutation(total)]
-    rotations = [spec.rotations[i % len(spec.rotations)] for i in range(total)]
-    rotations = [rotations[i] for i in rng.permutation(total)]
-    entries = []
-    for i in range(n_images):
+    total = max(0, n_images) * spec.n_objects
+    labels = balanced(spec.classes, total, rng)
+    rotations = balanced(spec.rotations, total, rng)
+
+    def draw(i: int, name: str) -> tuple[np.ndarray, TruthImage]:
         chunk = slice(i * spec.n_objects, (i + 1) * spec.n_objects)
         image, objects = draw_rough(spec, rng, labels[chunk], rotations[chunk])
-        name = f"{prefix}{i:04d}.png"
-        write_png(outdir / name, image)
-        entries.append(TruthImage(name, objects))
-        if progress is not None:
-            progress(1)
-    truth = TruthSet(tuple(entries))
-    write_truth(outdir / "truth.json", truth)
-    return truth
+        return image, TruthImage(name, objects)
+
+    return write_image_set(outdir, n_images, draw, prefix=prefix, progress=progress)
