@@ -8,9 +8,10 @@ view:
    filled shapes, impulse share, Gaussian sigma, JPEG blocking;
 3. :func:`denoise` - impulse noise removed where the estimate (or a drawing) calls for
    it;
-4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, per colour
-   channel in scenes) with thresholds raised to the measured noise (and in drawings to
-   shares of the ink's edge), the dilated band,
+4. :func:`edge_maps` - smoothed images, Canny edges (grey in drawings, with the
+   chroma edges of lines the grey image lost; per colour channel in scenes) with
+   thresholds raised to the measured noise (and in drawings to shares of the ink's
+   edge), the dilated band,
    the closed band and its ridge; in drawings, gaps of broken strokes bridged (ends
    facing each other, corners drawn with a gap, strokes stopping short of a stroke),
    as far as the typical gap measured on the image;
@@ -32,7 +33,7 @@ drawing stage grow with the measured stroke width beyond :data:`STROKE_UNIT_PX`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -74,6 +75,7 @@ from hmlv.vision.operators.estimate import (
     gradient_noise_gain,
     gradient_step_gain,
     local_gradient,
+    noise_sigma,
 )
 from hmlv.vision.operators.filters import dilate, gaussian_smooth, nonzero_yx
 from hmlv.vision.operators.lines import (
@@ -208,6 +210,13 @@ NOISE_LOW, NOISE_HIGH = 2.0, 6.0
 #: them; the initial column's thresholds lie above them already, the relaxed column's
 #: (a 5 x 5 aperture at 50 / 100) at a fiftieth of a stroke's edge would trace them
 INK_LOW, INK_HIGH = 0.02, 0.1
+#: drawings in colour: chroma edges count only this many closing widths
+#: (``ellipses.close_px``) away from the grey edges (and grown back along themselves as far)
+COLOUR_REACH = 2
+#: drawings in colour: the chroma planes' upper Canny threshold is at least this share
+#: of the ink's edge (as :data:`INK_HIGH`): a line of ink on a fill of another hue
+#: steps by a third of it, the chroma JPEG smears around a stroke by a tenth
+CHROMA_HIGH = 0.2
 #: scenes: an edge pixel stays only where the gradient is this many times its local
 #: level over a window of this many pixels
 #: (:func:`~hmlv.vision.operators.estimate.local_gradient`): a table's texture coarsens
@@ -330,7 +339,7 @@ def extract_layer0(
     view = crop_and_zoom(image, roi, p.zoom)
     estimate = estimate_image(view.pixels)
     clean = denoise(view.pixels, estimate, p.pipeline)
-    colour = view.pixels if p.pipeline == "scene" and view.pixels.ndim == 3 else None
+    colour = view.pixels if view.pixels.ndim == 3 else None
     maps = edge_maps(clean, estimate, p, colour)
     found = (drawing_primitives(maps, estimate, p, tol, view.zoom) if p.pipeline == "drawing"
              else scene_primitives(maps, p, view.zoom))
@@ -388,22 +397,34 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
               colour: np.ndarray | None = None) -> EdgeMaps:
     """Stage 4: smoothed images, Canny edges, the dilated and the closed band.
 
-    Drawings: Canny of the smoothed grey image, closed with ``ellipses.close_px``
-    grown with strokes wider than :data:`STROKE_UNIT_PX` (odd sizes), the gaps of
-    broken strokes bridged on both bands (:func:`_bridged`; not in filled shapes,
-    whose outlines are region edges); scenes: Canny of
-    each channel of the smoothed colour image (``colour``, the view's pixels; grey
-    images fall back to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times
-    their local gradient level and chains shorter than the shortest side are dropped.
+    Drawings: Canny of the smoothed grey image, in colour with the Canny edges of the
+    chroma planes (:func:`_chroma_edges`) that lie farther than :data:`COLOUR_REACH`
+    closing widths from the grey edges (:func:`_lost_lines`), closed with
+    ``ellipses.close_px`` grown with strokes wider than :data:`STROKE_UNIT_PX` (odd
+    sizes), the gaps of broken strokes bridged on both bands (:func:`_bridged`; not in
+    filled shapes, whose outlines are region edges); scenes: Canny of each channel of
+    the smoothed colour image (``colour``, the view's RGB pixels; grey images fall back
+    to grey Canny), combined; edge pixels below :data:`LOCAL_CONTRAST` times their local
+    gradient level and chains shorter than the shortest side are dropped.
     """
     k = p.smoothing.ksize
     smooth = gaussian_smooth(grey, ksize=k)
-    colour_smooth = gaussian_smooth(colour, ksize=k) if colour is not None else None
+    scene = p.pipeline == "scene"
+    colour_smooth = gaussian_smooth(colour, ksize=k) if scene and colour is not None else None
     low, high = _canny_thresholds(p, estimate)
-    if p.pipeline == "scene" and colour_smooth is not None:
+    if colour_smooth is not None:
         edges = canny_colour(colour_smooth, low=low, high=high, aperture=p.canny.aperture)
     else:
         edges = canny(smooth, low=low, high=high, aperture=p.canny.aperture)
+    close = p.ellipses.close_px
+    if not scene and close > 1:
+        # the two edges of a stroke wider than STROKE_UNIT_PX lie farther apart
+        close = 2 * round(close * _stroke_scale(estimate) / 2 - 0.5) + 1
+    if not scene and _chromatic(colour):
+        # lines the grey image lost (ink on a fill as bright as itself), not a
+        # stroke's edges found again beside its grey ones
+        edges |= _lost_lines(_chroma_edges(colour, estimate, p), edges,
+                             reach=COLOUR_REACH * max(close, 1))
     if p.pipeline == "scene":
         mag, local = local_gradient(colour_smooth if colour_smooth is not None else smooth,
                                     round(LOCAL_WINDOW_PX * p.zoom))
@@ -413,10 +434,6 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
         edges = drop_short_chains(edges, round(p.hough_lines.min_length * p.zoom))
     band = dilate(edges, iterations=DILATE_ITERATIONS, ksize=3)
     closed = band
-    close = p.ellipses.close_px
-    if p.pipeline == "drawing" and close > 1:
-        # the two edges of a stroke wider than STROKE_UNIT_PX lie farther apart
-        close = 2 * round(close * _stroke_scale(estimate) / 2 - 0.5) + 1
     if close > 1:
         kernel = np.ones((close, close), np.uint8)
         closed = cv2.morphologyEx(band, op=cv2.MORPH_CLOSE, kernel=kernel)
@@ -424,6 +441,53 @@ def edge_maps(grey: np.ndarray, estimate: ImageEstimate, p: VisionParams,
     if p.pipeline == "drawing" and not estimate.filled:
         band, closed, ridge = _bridged(band, closed, ridge, estimate, p.zoom)
     return EdgeMaps(grey, smooth, colour_smooth, edges, band, closed, ridge)
+
+
+def _chromatic(colour: np.ndarray | None) -> bool:
+    """Whether ``colour`` is an RGB image whose channels differ anywhere (a grey picture
+    stored as RGB has nothing to add to its grey edges)."""
+    if colour is None or colour.ndim != 3:
+        return False
+    planes = cv2.split(colour)
+    return not all(np.array_equal(planes[0], other) for other in planes[1:])
+
+
+def _lost_lines(extra: np.ndarray, edges: np.ndarray, reach: int) -> np.ndarray:
+    """The pixels of ``extra`` (edges of another image of the view) that lie farther
+    than ``reach`` pixels from every pixel of ``edges``, grown back along ``extra`` by as
+    many steps: lines ``edges`` lost, whole up to where they meet its lines, and not a
+    stroke's other edge again beside one of them."""
+    near = dilate(edges, iterations=reach, ksize=3)
+    kept = np.multiply(extra, near == 0, dtype=np.uint8)
+    if not kept.any():
+        return kept
+    kernel = np.ones((3, 3), np.uint8)
+    for _ in range(reach):
+        kept = cv2.bitwise_and(cv2.dilate(kept, kernel), extra)
+    return kept
+
+
+def _chroma_edges(colour: np.ndarray, estimate: ImageEstimate, p: VisionParams) -> np.ndarray:
+    """Drawings in colour: Canny edges of the two chroma planes (CIE Lab ``a``, ``b``)
+    each, impulses removed plane by plane where the estimate found any, thresholds
+    raised to the noise measured on that plane and the upper one to
+    :data:`CHROMA_HIGH` of the ink's edge.  Ink of another hue than a shape's fill
+    makes a faint grey step (the two can be equally bright) but a strong chroma one; the
+    grey edges already hold the lightness steps, and the chroma planes of a grey
+    drawing hold only noise, which their own thresholds stay above."""
+    lab = cv2.cvtColor(np.ascontiguousarray(colour), cv2.COLOR_RGB2LAB)
+    ink = estimate.contrast * gradient_step_gain(p.smoothing.ksize, p.canny.aperture)
+    edges = np.zeros(colour.shape[:2], dtype=np.uint8)
+    for plane in cv2.split(lab)[1:]:
+        if estimate.impulse_share > 0.0:
+            plane = despeckle(plane, threshold=IMPULSE_LEVEL)
+        # noise in the channels shows in the grey image too: without it, none to measure
+        sigma = noise_sigma(plane) if estimate.sigma > 0.0 else 0.0
+        low, high = _canny_thresholds(p, replace(estimate, sigma=sigma))
+        high = max(high, CHROMA_HIGH * ink)
+        edges |= canny(gaussian_smooth(plane, ksize=p.smoothing.ksize), low=low, high=high,
+                       aperture=p.canny.aperture)
+    return edges
 
 
 def _bridged(band: np.ndarray, closed: np.ndarray, ridge: np.ndarray,
