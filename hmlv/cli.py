@@ -695,9 +695,10 @@ def _scheduler_option(func):
 @click.option("--no-active-vision", is_flag=True, help="Skip the active-vision rounds.")
 @click.option("--av-rounds", type=int, default=1, show_default=True,
               help="Largest number of active-vision rounds.")
-@click.option("--looks", default="relaxed", show_default=True,
+@click.option("--looks", default="",
               help="Looks active vision takes at each region, in order, comma-separated: "
-                   "relaxed, initial, sensitive, curves.")
+                   "relaxed, initial, sensitive, curves [the model's; relaxed unless its "
+                   "manifest names others].")
 @click.option("--roi-primitives", is_flag=True,
               help="Lone layer-0 primitives seed regions of interest too (as the noise and "
                    "incompleteness experiments do).")

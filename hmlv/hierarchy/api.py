@@ -182,7 +182,8 @@ class Detector:
 
         passes = [one_pass(layer0, 0)]
         t1 = time.perf_counter()
-        detections = final_map(passes[-1].candidates, manifest.region_iou)
+        detections = final_map(passes[-1].candidates, manifest.region_iou,
+                               parts=passes[-1].parts)
         _add(timings, "decision", time.perf_counter() - t1)
         rounds: list[list[tuple[int, int, int, int]]] = []
         for _ in range(options.av_rounds if options.active_vision else 0):
@@ -195,7 +196,7 @@ class Detector:
                 break
             t3 = time.perf_counter()
             merged = look_harder(pixels, layer0, self.presets, rois, preset.tolerances,
-                                 options.looks)
+                                 options.looks or manifest.looks)
             _add(timings, "active_vision", time.perf_counter() - t3)
             rounds.append(rois)
             if len(merged.constants) == len(layer0.constants):
@@ -203,7 +204,8 @@ class Detector:
             layer0 = merged
             passes.append(one_pass(layer0, len(passes)))
             t4 = time.perf_counter()
-            detections = final_map(passes[-1].candidates, manifest.region_iou)
+            detections = final_map(passes[-1].candidates, manifest.region_iou,
+                                   parts=passes[-1].parts)
             _add(timings, "decision", time.perf_counter() - t4)
         timings["total"] = time.perf_counter() - t0
         return ImageResult(name, size, detections, passes, rounds, layer0, timings, model_name)

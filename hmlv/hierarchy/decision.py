@@ -165,7 +165,7 @@ def parse_quadrant_prior(text: str) -> dict[str, float]:
 
 
 def final_map(candidates: list[Detection], region_iou: float = 0.5,
-              share: float | None = 0.5) -> list[Detection]:
+              share: float | None = 0.5, parts=()) -> list[Detection]:
     """The final decision: drop explained parts, then MAP over labels per region.
 
     Parameters
@@ -179,6 +179,12 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
         say) or sharing at least this fraction of the smaller one's layer-0
         constants also compete for the same region, whatever their IoU: a stroke
         belongs to one object.  ``None``: boxes alone decide.
+    parts : iterable of Part
+        The propagated parts of the pass.  A candidate whose layer-0 support lies
+        strictly inside a part of a higher layer is a piece of that larger hypothesis
+        (a square that the next layer read as a train's body), not an object of its
+        own: it is explained, whether or not the whole was completed (active vision
+        looks there for the rest).
 
     Returns
     -------
@@ -187,12 +193,15 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     """
     # a reading too poorly supported to be an object explains nothing either
     candidates = [c for c in candidates if c.quality >= (c.rule or DecisionRule()).min_quality]
+    pieces = [p.primitives for p in parts if not _object_part(p, candidates)]
     wholes = []
     for cand in candidates:
-        explained = any(other is not cand and _explains(other, cand) for other in candidates)
+        explained = (any(other is not cand and _explains(other, cand) for other in candidates)
+                     or any(cand.primitives < whole for whole in pieces))
         if not explained:
             wholes.append(cand)
-    order = sorted(wholes, key=lambda d: (-d.score, -d.probability, -len(d.primitives),
+    order = sorted(wholes, key=lambda d: (-d.score, -d.probability, -d.quality,
+                                          -len(d.primitives),
                                           -d.bbox[2] * d.bbox[3], d.label, d.parts))
     kept: list[Detection] = []
     for cand in order:
@@ -206,6 +215,12 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
                                      and _support(cand) > _support(k) for k in rivals):
             kept = [k for k in kept if not any(k is r for r in rivals)] + [cand]
     return sorted(kept, key=lambda d: (-d.probability, -d.score))
+
+
+def _object_part(part, candidates: list[Detection]) -> bool:
+    """Whether ``part`` is the cast of an object atom (the square a candidate is):
+    only parts that grow into something else can explain a candidate."""
+    return any(part.primitives == c.primitives for c in candidates)
 
 
 def _support(d: Detection) -> tuple[int, float]:
@@ -255,7 +270,12 @@ def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
     Its support is part of the whole's support; or its box lies inside the whole's
     box and it is built on at least ``min_shared`` of the whole's strokes (after
     active vision some strokes have several constants, so a part of the whole may use
-    copies the whole does not)."""
+    copies the whole does not).  A reading of the same label that is worse (lower
+    score, then lower quality) is a rival, not a whole: the two compete for the region
+    instead, and a well-graded reading does not yield to a worse one that merely adds
+    a stroke."""
+    if whole.label == part.label and (whole.score, whole.quality) < (part.score, part.quality):
+        return False
     if part.primitives < whole.primitives:
         return True
     if len(whole.primitives) <= len(part.primitives) or not part.primitives:

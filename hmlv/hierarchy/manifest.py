@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hmlv.errors import ConfigError, ModelError, SourceSpan, did_you_mean
+from hmlv.hierarchy.active import LOOKS
 from hmlv.hierarchy.decision import DecisionRule
 from hmlv.hierarchy.interface import InterfaceRule
 from hmlv.vision.routines.quality import get_quality
@@ -130,6 +131,8 @@ class Manifest:
     region_iou: float = 0.5
     roi_margin: float = 0.5
     roi_min: float = 48.0
+    #: the looks active vision takes at each region unless the caller names them
+    looks: tuple[str, ...] = ("relaxed",)
     description: str = ""
     decision: DecisionRule = field(default_factory=lambda: DecisionRule())
 
@@ -219,7 +222,7 @@ _KEYS = {
                   "max_parts_per_region", "region_min_quality"},
     "soft_evidence": {"weight_bound"},
     "decision": {"region_iou", "roi_margin", "roi_min", "tie", "inside", "min_quality",
-                 "inside_any_label", "resolution"},
+                 "inside_any_label", "resolution", "looks"},
     "kind": {"type", "predicate", "layer0", "prefix", "geometry"},
     "layer": {"file", "interface", "inputs", "evidence", "outputs"},
     "evidence": {"predicate", "routine"},
@@ -397,6 +400,11 @@ def load_manifest(model: str | Path) -> Manifest:
         message = getattr(error, "message", str(error))
         raise ModelError(f"bad decision entry: {message}", _span(path, text, "decision")
                          ) from None
+    looks = decision.get("looks", ["relaxed"])
+    if (not isinstance(looks, list) or not looks
+            or any(not isinstance(v, str) or v not in LOOKS for v in looks)):
+        raise ModelError(f"decision looks must be a list of {', '.join(LOOKS)}, not {looks!r}",
+                         _span(path, text, "looks"))
     return Manifest(
         directory=directory, name=str(data.get("name", directory.name)),
         preset=str(data.get("preset", directory.name)), kinds=kinds, layers=tuple(layers),
@@ -405,6 +413,7 @@ def load_manifest(model: str | Path) -> Manifest:
         region_iou=float(decision.get("region_iou", 0.5)),
         roi_margin=float(decision.get("roi_margin", 0.5)),
         roi_min=float(decision.get("roi_min", 48.0)),
+        looks=tuple(looks),
         description=str(data.get("description", "")),
         decision=rule_of_decision,
     )

@@ -49,7 +49,8 @@ class DetectOptions:
     looks : tuple of str
         The looks active vision takes at each region, in order
         (:func:`~hmlv.hierarchy.active.look_harder`): ``"relaxed"``, ``"initial"``,
-        ``"sensitive"``, ``"curves"``.
+        ``"sensitive"``, ``"curves"``.  Empty: the model's (its manifest's decision
+        ``looks``, ``relaxed`` unless it says otherwise).
     """
 
     active_vision: bool = True
@@ -60,7 +61,7 @@ class DetectOptions:
     keep_layers: str | Path | None = None
     preset: str | None = None
     rois: RoiOptions = field(default_factory=RoiOptions)
-    looks: tuple[str, ...] = ("relaxed",)
+    looks: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.av_rounds < 0:
@@ -69,5 +70,5 @@ class DetectOptions:
             raise ConfigError(f"inference must be 'bp' or 'mcsat', not '{self.method}'")
         object.__setattr__(self, "looks", tuple(self.looks))
         bad = [look for look in self.looks if look not in LOOKS]
-        if not self.looks or bad:
+        if bad:
             raise ConfigError(f"looks must be some of {', '.join(LOOKS)}, not {self.looks}")

@@ -117,3 +117,29 @@ def test_unknown_prior_class_is_a_config_error():
                                        "--model", "icub"])
     assert result.exit_code == 2
     assert "prior class 'cubes'" in result.output and "did you mean 'cube'" in result.output
+
+
+def test_a_square_read_as_a_train_body_is_no_square_even_without_the_train():
+    body = det("square", (0, 0, 100, 100), 0.80, {"L1", "L2", "L3", "L4"})
+    other = det("square", (300, 0, 100, 100), 0.80, {"L5", "L6", "L7", "L8"})
+    # layer 3 read the body with its wheels; layers 4 and 5 found no front, no cab
+    cast = Part("SQ1", "cubeface", Line((0.0, 0.0), (100.0, 100.0)), 0.8, ("LS1", "LS2"),
+                frozenset(body.primitives), "square", 2)
+    wheels = Part("TB1", "tbody", Line((0.0, 0.0), (100.0, 140.0)), 0.7, ("SQ1", "CS1"),
+                  frozenset(body.primitives | {"S1", "S2"}), "trainBody", 3)
+    assert [d.primitives for d in final_map([body, other], parts=[cast, wheels])] == [
+        other.primitives]
+    # the square's own cast explains nothing: without the body part both stay
+    assert len(final_map([body, other], parts=[cast])) == 2
+
+
+def test_a_worse_reading_of_one_label_on_more_strokes_does_not_explain_a_better_one():
+    good = Detection("train", (0, 0, 160, 150), 0.6, ("TF1", "SQ3"),
+                     frozenset({"L1", "L2", "L3", "S1", "S2"}), quality=0.9)
+    worse = Detection("train", (0, 0, 240, 150), 0.6, ("TF2", "SQ9"),
+                      frozenset({"L1", "L2", "L3", "L9", "S1", "S2"}), quality=0.4)
+    assert [d.parts for d in final_map([worse, good])] == [("TF1", "SQ3")]
+    # a better graded whole still explains its part
+    better = Detection("train", (0, 0, 240, 150), 0.6, ("TF2", "SQ9"),
+                       frozenset({"L1", "L2", "L3", "L9", "S1", "S2"}), quality=0.95)
+    assert [d.parts for d in final_map([better, good])] == [("TF2", "SQ9")]

@@ -104,3 +104,12 @@ def test_unknown_routine_is_an_error(tmp_path):
     edit_manifest(model, lambda d: d["layers"][0]["evidence"][0].update(routine="isPerpendiclar"))
     with pytest.raises(ModelError, match="unknown visual routine 'isPerpendiclar'"):
         load_model(model)
+
+
+def test_decision_looks_are_the_models_and_checked(tmp_path):
+    assert load_manifest("synthetic").looks == ("relaxed", "initial")
+    assert load_manifest("icub").looks == ("relaxed",)
+    model = copy_model(tmp_path, "synthetic")
+    edit_manifest(model, lambda d: d["decision"].update(looks=["relaxed", "harder"]))
+    with pytest.raises(ModelError, match="decision looks must be a list of"):
+        load_manifest(model)
