@@ -697,7 +697,7 @@ def _scheduler_option(func):
               help="Largest number of active-vision rounds.")
 @click.option("--looks", default="",
               help="Looks active vision takes at each region, in order, comma-separated: "
-                   "relaxed, initial, sensitive, curves [the model's; relaxed unless its "
+                   "relaxed, initial, sensitive, curves, closer [the model's; relaxed unless its "
                    "manifest names others].")
 @click.option("--roi-primitives", is_flag=True,
               help="Lone layer-0 primitives seed regions of interest too (as the noise and "

@@ -27,6 +27,13 @@ __all__ = ["look_harder", "LookPresets", "extend_lines", "unexplained_parts", "r
 
 _LINE_NAME = re.compile(r"^L(\d+)$")
 
+#: the ``closer`` look magnifies a region until its shorter side has this many pixels ...
+CLOSER_SIDE_PX = 400.0
+#: ... by at most this factor, and skips a region it would magnify by less than
+#: :data:`CLOSER_MIN_ZOOM` (it would see what the initial look saw)
+CLOSER_MAX_ZOOM = 2.0
+CLOSER_MIN_ZOOM = 1.25
+
 
 @dataclass(frozen=True)
 class RoiOptions:
@@ -66,7 +73,7 @@ class RoiOptions:
 
 
 #: the looks :func:`look_harder` knows
-LOOKS = ("initial", "relaxed", "sensitive", "curves")
+LOOKS = ("initial", "relaxed", "sensitive", "curves", "closer")
 
 
 def impulse_fraction(pixels: np.ndarray, threshold: float = 60.0) -> float:
@@ -126,7 +133,8 @@ class LookPresets:
 
     ``"initial"`` and ``"curves"`` take the preset's initial column, ``"relaxed"`` its
     active-vision column, ``"sensitive"`` the initial column with the edge, line and
-    ellipse thresholds times ``sensitivity``.  A preset is loaded when first asked
+    ellipse thresholds times ``sensitivity``, ``"closer"`` the initial column with a
+    zoom per region (:meth:`closer`).  A preset is loaded when first asked
     for, then kept: one detector (and so one batch worker) loads each column once.
 
     Parameters
@@ -146,13 +154,29 @@ class LookPresets:
         if initial is not None:
             self._loaded["initial"] = initial
 
+    def closer(self, roi) -> object | None:
+        """The initial column magnified for a region (:func:`closer_zoom`), or ``None``
+        when the region is large enough as it is.  One copy of the initial column per
+        zoom step of 1/4 (nothing is loaded again)."""
+        from dataclasses import replace
+
+        zoom = closer_zoom(roi)
+        if zoom is None:
+            return None
+        key = f"closer-{zoom:g}"
+        if key not in self._loaded:
+            initial = self.get("initial")
+            params = replace(initial.params, zoom=initial.params.zoom * zoom)
+            self._loaded[key] = replace(initial, params=params)
+        return self._loaded[key]
+
     def get(self, look: str = "initial"):
         """The :class:`~hmlv.vision.presets.Preset` of a look (``"initial"`` for layer 0)."""
         from hmlv.vision.presets import load_preset
 
         if look not in LOOKS:
             raise ConfigError(f"unknown look '{look}'; choose one of {', '.join(LOOKS)}")
-        column = {"curves": "initial"}.get(look, look)
+        column = {"curves": "initial", "closer": "initial"}.get(look, look)
         if column not in self._loaded:
             if column == "sensitive":
                 p = self.get("initial").params
@@ -170,14 +194,41 @@ class LookPresets:
         return self._loaded[column]
 
 
+def closer_zoom(roi) -> float | None:
+    """How much the ``closer`` look magnifies region ``roi = (x, y, w, h)``: enough to
+    give its shorter side :data:`CLOSER_SIDE_PX` pixels, at most
+    :data:`CLOSER_MAX_ZOOM`, rounded down to a quarter; ``None`` below
+    :data:`CLOSER_MIN_ZOOM`.  Small objects then meet the look's pixel thresholds
+    (Hough votes, shortest segment, smallest circle) as large ones do, and the pixels
+    looked at stay bounded.
+
+    Examples
+    --------
+    >>> closer_zoom((0, 0, 160, 250)), closer_zoom((0, 0, 300, 380)), closer_zoom((0, 0, 360, 400))
+    (2.0, 1.25, None)
+    """
+    side = min(float(roi[2]), float(roi[3]))
+    if side <= 0:
+        return None
+    zoom = min(CLOSER_MAX_ZOOM, CLOSER_SIDE_PX / side)
+    zoom = float(np.floor(zoom * 4.0) / 4.0)
+    return zoom if zoom >= CLOSER_MIN_ZOOM else None
+
+
 def _look(pixels, presets: LookPresets, look: str, roi, known: Layer0 | None = None
-          ) -> Layer0:
+          ) -> Layer0 | None:
     """One look at a region: the initial or relaxed column; the initial column with
-    edge, line and ellipse thresholds scaled (more sensitive); or (``curves``) the
+    edge, line and ellipse thresholds scaled (more sensitive); (``curves``) the
     initial column's sectors on the region with the lines of ``known`` erased
-    (:func:`erase_lines`)."""
+    (:func:`erase_lines`); or (``closer``) the initial column on the region magnified,
+    ``None`` when the region needs no magnifying."""
     from hmlv.vision.api import extract
 
+    if look == "closer":
+        preset = presets.closer(roi)
+        if preset is None:
+            return None
+        return extract(pixels, preset=preset, relaxed=False, roi=roi)
     preset = presets.get(look)
     if look == "curves":
         lines = [g for g in (known.constants.values() if known is not None else ())
@@ -220,7 +271,9 @@ def look_harder(image: np.ndarray, layer0, preset: str | LookPresets, rois, tole
         would have found there but that is missing, as when evidence was removed);
         ``"sensitive"`` the initial column with its Canny, Hough and ellipse
         thresholds times ``sensitivity``; ``"curves"`` the initial column's sectors
-        with every line found so far erased (:func:`erase_lines`).  A later look adds
+        with every line found so far erased (:func:`erase_lines`); ``"closer"`` the
+        initial column on the region magnified (:func:`closer_zoom`; regions large
+        enough already are skipped).  A later look adds
         only what the earlier ones did not.  (``True`` and ``False`` are read as
         relaxed and initial.)
     border_px : float
@@ -245,6 +298,8 @@ def look_harder(image: np.ndarray, layer0, preset: str | LookPresets, rois, tole
         cut: dict = {}
         for roi, pixels in zip(rois, views, strict=True):
             found = _look(pixels, presets, look, roi, merged)
+            if found is None:
+                continue
             for name, g in found.constants.items():
                 key = f"{name}@{roi}"
                 (cut if _reaches_border(g, roi, width, height, border_px) else whole)[key] = g

@@ -169,3 +169,22 @@ def test_the_curves_look_fits_the_half_ellipse_with_the_known_lines_erased():
     assert arc.kind == "sector"
     assert abs(arc.center[0] - 300) <= 2 and abs(arc.center[1] - 300) <= 2
     assert abs(arc.axes[0] - 60) <= 2.5 and abs(arc.axes[1] - 25) <= 2.5
+
+
+def test_the_closer_look_magnifies_small_regions_only_and_maps_back():
+    from hmlv.hierarchy.active import LookPresets, _look, closer_zoom
+
+    img = np.full((480, 640), 245, np.uint8)
+    cv2.rectangle(img, (100, 100), (140, 140), 20, 2)        # a 40 px square
+    presets = LookPresets("synthetic")
+    assert closer_zoom((70, 70, 100, 100)) == 2.0
+    found = _look(img, presets, "closer", (70, 70, 100, 100))
+    lines = [g for g in found.constants.values() if g.kind == "line"]
+    assert len(lines) == 4
+    for g in lines:                        # full-image pixels, not the magnified view's
+        for x, y in (g.p1, g.p2):
+            assert min(abs(x - 100), abs(x - 140)) <= 4 or min(abs(y - 100), abs(y - 140)) <= 4
+            assert 95 <= x <= 145 and 95 <= y <= 145
+    # a region large enough already is not looked at again
+    assert closer_zoom((0, 0, 640, 480)) is None
+    assert _look(img, presets, "closer", (0, 0, 640, 480)) is None

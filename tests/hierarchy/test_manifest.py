@@ -107,7 +107,7 @@ def test_unknown_routine_is_an_error(tmp_path):
 
 
 def test_decision_looks_are_the_models_and_checked(tmp_path):
-    assert load_manifest("synthetic").looks == ("relaxed", "initial")
+    assert load_manifest("synthetic").looks == ("relaxed", "initial", "closer")
     assert load_manifest("icub").looks == ("relaxed",)
     model = copy_model(tmp_path, "synthetic")
     edit_manifest(model, lambda d: d["decision"].update(looks=["relaxed", "harder"]))
