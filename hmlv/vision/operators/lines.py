@@ -23,6 +23,7 @@ __all__ = [
     "join_bent_pieces",
     "close_corners",
     "longest_on_band",
+    "split_at_steps",
 ]
 
 
@@ -767,3 +768,245 @@ def _bridge_gaps(starts: np.ndarray, stops: np.ndarray, max_gap: float,
         runs[best][1] = runs.pop(best + 1)[1]
     arr = np.array(runs, dtype=np.int64)
     return arr[:, 0], arr[:, 1]
+
+
+#: split_at_steps: bin length (pixels) along a segment, and the largest spread of a bin's
+#: offsets (times the least step) for the bin to show one stroke
+_STEP_BIN_PX, _STEP_SPREAD = 3.0, 0.5
+#: split_at_steps: share of the bins that must lie within half the step of the two runs
+_STEP_CLEAN = 0.85
+#: split_at_steps: the two runs' squared residual is at most this share of one line's
+_STEP_GAIN = 0.25
+#: split_at_steps: each run's line leaves the segment by at least this share of the step
+_STEP_ACROSS = 0.15
+
+
+def split_at_steps(segments: np.ndarray, centreline: np.ndarray, *, strip_px: float,
+                   min_step_px: float, min_piece_px: float,
+                   edges: np.ndarray | None = None, half_width_px: float = 0.0) -> np.ndarray:
+    """Split each segment that two parallel strokes offset by a step give.
+
+    Merging joins near-collinear pieces whose ends lie close to one line, so two
+    parallel strokes a few pixels apart, end to end, can become one segment slightly
+    tilted across both.  Along each segment the centre-line points within ``strip_px``
+    are binned (:data:`_STEP_BIN_PX` px along it); bins whose offsets spread by more than
+    :data:`_STEP_SPREAD` times ``min_step_px`` (a crossing stroke, or both strokes where
+    they overlap) are left out, and each remaining bin gives its median offset.  The
+    bins are fitted with two runs, before and after a split point, sharing one slope
+    and each with its own offset; the segment is split when the best such fit offsets
+    the runs by at least ``min_step_px``, at least :data:`_STEP_CLEAN` of the bins lie
+    within half that offset of their run, each run is at least ``min_piece_px`` long,
+    and on those bins the runs' squared residual is at most :data:`_STEP_GAIN` of one
+    line's (the fit is made twice, the second time without the bins far off the first:
+    strays where other strokes meet), and each run's line leaves the segment by at
+    least :data:`_STEP_ACROSS` of the step somewhere along its run (the segment runs
+    across both strokes; one lying on a stroke, with another beside it, stays).  Each
+    piece lies on its run's line, from the segment's end to its run's last bin before
+    the step and on while points within half the step of that line continue it (the
+    strokes may overlap along the segment); pieces are split again in turn.
+
+    Parameters
+    ----------
+    segments : ndarray
+        ``float[n, 4]`` rows ``x1, y1, x2, y2``.
+    centreline : ndarray
+        ``float[k, 2]`` centre-line points of the strokes.
+    strip_px : float
+        Half-width of the strip along a segment searched for its points.
+    min_step_px : float
+        Least offset between two runs to split (more than a stroke's wobble).
+    min_piece_px : float
+        Shortest run split off.
+    edges : ndarray, optional
+        ``float[e, 2]`` edge points of the strokes: a piece's inner end also goes on
+        while edges lie on both sides of its line, within twice ``half_width_px`` or
+        that plus two pixels (Canny's edge pixels lie just outside the ink): a stroke
+        is drawn there, its centre line lost where the two strokes run close; the
+        other stroke, a step aside, has its edges on one side only.  A piece grown
+        back over the whole segment keeps the segment whole (the other stroke runs
+        beside it).
+    half_width_px : float
+        Half the stroke width.
+
+    Returns
+    -------
+    ndarray
+        ``float64[m, 4]``, ``m >= n``; unsplit segments unchanged, in their order, with
+        the pieces in place of a split one.
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 60.0)
+    >>> pts = np.concatenate([np.stack([x, np.full(60, 50.0)], 1),
+    ...                       np.stack([x + 60, np.full(60, 54.0)], 1)])
+    >>> split_at_steps(np.array([[0.0, 50, 119, 54]]), pts, strip_px=5, min_step_px=2,
+    ...                min_piece_px=10).round().tolist()
+    [[0.0, 50.0, 60.0, 50.0], [60.0, 54.0, 119.0, 54.0]]
+    """
+    segs = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    pts = np.asarray(centreline, dtype=np.float64).reshape(-1, 2)
+    if edges is not None:
+        edges = np.asarray(edges, dtype=np.float64).reshape(-1, 2)
+    out: list[np.ndarray] = []
+    for seg in segs:
+        todo, depth = [seg], 0
+        while todo and depth < 8:
+            depth += 1
+            cur = todo.pop(0)
+            pieces = _step_split(cur, pts, strip_px, min_step_px, min_piece_px)
+            if pieces is None:
+                out.append(cur)
+                continue
+            span = float(np.hypot(*(cur[2:] - cur[:2])))
+            if edges is not None and len(edges):
+                pieces = [_on_edges(q, edges, half_width_px, inner, span)
+                          for q, inner in zip(pieces, (1, 0), strict=True)]
+            # a piece grown back over the whole segment: the segment is that stroke (the
+            # other one runs beside it), kept as it is
+            if any(np.hypot(*(q[2:] - q[:2])) >= span - 2 * _STEP_BIN_PX for q in pieces):
+                out.append(cur)
+            else:
+                todo = list(pieces) + todo
+        out.extend(todo)
+    return np.array(out, dtype=np.float64).reshape(-1, 4)
+
+
+def _step_split(seg: np.ndarray, pts: np.ndarray, strip_px: float, min_step: float,
+                min_piece: float):
+    """The two pieces of ``seg`` at its step (see :func:`split_at_steps`), or ``None``."""
+    x1, y1, x2, y2 = seg
+    length = float(np.hypot(x2 - x1, y2 - y1))
+    if length < 2 * min_piece or len(pts) == 0:
+        return None
+    u = np.array([x2 - x1, y2 - y1]) / length
+    n = np.array([-u[1], u[0]])
+    rel = pts - (x1, y1)
+    t, off = rel @ u, rel @ n
+    sel = (np.abs(off) <= strip_px) & (t >= 0) & (t <= length)
+    if sel.sum() < 10:
+        return None
+    b = np.floor(t[sel] / _STEP_BIN_PX).astype(int)
+    o = o_all = off[sel]
+    order = np.lexsort((o, b))
+    b, o = b[order], o[order]
+    keys, first, counts = np.unique(b, return_index=True, return_counts=True)
+    lo, hi = o[first], o[first + counts - 1]
+    med = 0.5 * (o[first + (counts - 1) // 2] + o[first + counts // 2])
+    one = (hi - lo) <= _STEP_SPREAD * min_step
+    keys, med = keys[one], med[one]
+    m = len(keys)
+    if m < 6:
+        return None
+    x = (keys + 0.5) * _STEP_BIN_PX
+    runs = _two_runs(x, med, min_piece)
+    if runs is None:
+        return None
+    # once more without the bins far off the first fit (strays where strokes meet)
+    near = np.abs(med - _runs_at(runs, x)) <= 0.5 * min_step
+    if near.sum() < 6:
+        return None
+    runs = _two_runs(x[near], med[near], min_piece)
+    if runs is None:
+        return None
+    split_x, slope, a_left, a_right = runs
+    step = abs(a_right - a_left)
+    if step < min_step:
+        return None
+    fit = _runs_at(runs, x)
+    inl = np.abs(med - fit) <= 0.5 * step
+    before = x < split_x
+    if (inl.mean() < _STEP_CLEAN or (inl & before).sum() < 3
+            or (inl & ~before).sum() < 3):
+        return None
+    # on those bins the runs must fit much better than one line: a step, not a tilt
+    line = np.polyval(_polyfit(x[inl], med[inl], 1), x[inl])
+    if np.sum((med - fit)[inl] ** 2) > _STEP_GAIN * np.sum((med[inl] - line) ** 2):
+        return None
+    # the segment runs across both strokes (a merge's compromise), on neither of them
+    for a, xs in ((a_left, x[inl & before]), (a_right, x[inl & ~before])):
+        if np.max(np.abs(a + slope * xs)) < _STEP_ACROSS * step:
+            return None
+    k = int(np.searchsorted(x, split_x))
+    p0 = np.array([x1, y1])
+    # the outer ends stay; the inner ones go on from the runs' last bins before the
+    # step while points on the run's line continue it (where the strokes overlap)
+    tol = 0.5 * step
+    tv = t[sel]
+    pieces = []
+    for a, ends, sign in ((a_left, [0.0, x[:k][inl[:k]][-1] + 0.5 * _STEP_BIN_PX], 1),
+                          (a_right, [x[k:][inl[k:]][0] - 0.5 * _STEP_BIN_PX, length], -1)):
+        along = np.sort(sign * tv[np.abs(o_all - (a + slope * tv)) <= tol])
+        inner = sign * ends[0 if sign < 0 else 1]
+        for v in along[along > inner]:
+            if v - inner > _STEP_BIN_PX:
+                break
+            inner = v
+        ends[0 if sign < 0 else 1] = min(max(sign * inner, 0.0), length)
+        ends = np.array(ends)
+        offs = a + slope * ends
+        e = p0 + np.outer(ends, u) + np.outer(offs, n)
+        pieces.append(e.reshape(4))
+    return pieces
+
+
+def _on_edges(piece: np.ndarray, edges: np.ndarray, half_width: float, inner: int,
+              span: float) -> np.ndarray:
+    """``piece`` with its ``inner`` end (0: first, 1: second) moved outwards, at most to
+    ``span`` from its other end, over the 3 px bins where edges lie on both sides of
+    its line (see :func:`split_at_steps`)."""
+    p, q = (piece[:2], piece[2:]) if inner == 1 else (piece[2:], piece[:2])
+    length = float(np.hypot(*(q - p)))
+    if length < 1:
+        return piece
+    u = (q - p) / length
+    rel = edges - p
+    t, off = rel @ u, rel @ np.array([-u[1], u[0]])
+    near = (np.abs(off) <= max(2.0 * half_width, half_width + 2.0)) & (t > length) & (t <= span)
+    b = np.floor((t[near] - length) / _STEP_BIN_PX).astype(int)
+    side = off[near] > 0
+    both = np.intersect1d(b[side], b[~side])
+    reach = 0
+    while reach in both:
+        reach += 1
+    if reach == 0:
+        return piece
+    q = p + u * min(span, length + reach * _STEP_BIN_PX)
+    return np.concatenate([p, q]) if inner == 1 else np.concatenate([q, p])
+
+
+def _two_runs(x: np.ndarray, y: np.ndarray, min_piece: float):
+    """Least-squares fit of ``y`` over ``x`` (sorted) by two runs sharing one slope, each
+    with its own offset, split between two bins, each run at least ``min_piece`` long:
+    ``(split_x, slope, offset_before, offset_after)``, or ``None``."""
+    m = len(x)
+    if m < 2:
+        return None
+    sums = np.zeros((6, m + 1))
+    np.cumsum(np.stack([np.ones(m), x, y, x * x, x * y, y * y]), axis=1, out=sums[:, 1:])
+    ks = np.arange(1, m)
+    long_enough = ((x[ks - 1] - x[0] + _STEP_BIN_PX >= min_piece)
+                   & (x[-1] - x[ks] + _STEP_BIN_PX >= min_piece))
+    ks = ks[long_enough]
+    if len(ks) == 0:
+        return None
+    left = sums[:, ks]
+    right = sums[:, m:m + 1] - left
+    cen = []
+    for cnt, sx, sy, sxx, sxy, syy in (left, right):
+        cen.append((sxx - sx * sx / cnt, sxy - sx * sy / cnt, syy - sy * sy / cnt,
+                    sx / cnt, sy / cnt))
+    sxx = cen[0][0] + cen[1][0]
+    sxy = cen[0][1] + cen[1][1]
+    slope = np.where(sxx > 1e-9, sxy / np.maximum(sxx, 1e-9), 0.0)
+    sse = cen[0][2] + cen[1][2] - slope * sxy
+    j = int(np.argmin(sse))
+    k = int(ks[j])
+    return (0.5 * (x[k - 1] + x[k]), float(slope[j]),
+            float(cen[0][4][j] - slope[j] * cen[0][3][j]),
+            float(cen[1][4][j] - slope[j] * cen[1][3][j]))
+
+
+def _runs_at(runs, x: np.ndarray) -> np.ndarray:
+    """The two-run fit ``runs`` (see :func:`_two_runs`) at ``x``."""
+    split_x, slope, a_before, a_after = runs
+    return np.where(x < split_x, a_before, a_after) + slope * x
