@@ -183,7 +183,7 @@ class Detector:
         passes = [one_pass(layer0, 0)]
         t1 = time.perf_counter()
         detections = final_map(passes[-1].candidates, manifest.region_iou,
-                               parts=passes[-1].parts)
+                               parts=passes[-1].parts, constants=layer0.constants)
         _add(timings, "decision", time.perf_counter() - t1)
         rounds: list[list[tuple[int, int, int, int]]] = []
         for _ in range(options.av_rounds if options.active_vision else 0):
@@ -205,7 +205,7 @@ class Detector:
             passes.append(one_pass(layer0, len(passes)))
             t4 = time.perf_counter()
             detections = final_map(passes[-1].candidates, manifest.region_iou,
-                                   parts=passes[-1].parts)
+                                   parts=passes[-1].parts, constants=layer0.constants)
             _add(timings, "decision", time.perf_counter() - t4)
         timings["total"] = time.perf_counter() - t0
         return ImageResult(name, size, detections, passes, rounds, layer0, timings, model_name)

@@ -3,7 +3,8 @@
 * :class:`Priors` holds the prior knowledge on category and quadrant.
 * :func:`final_map` turns the thresholded object atoms into detections: a
   candidate whose support is part of another candidate's support (or, with
-  constants re-extracted by active vision, mostly part of it, inside its box)
+  constants re-extracted by active vision, mostly part of it, or with the
+  layer-0 geometry, of another label and lying along its strokes, inside its box)
   is explained by that whole object and dropped; candidates whose boxes
   overlap (IoU at least ``region_iou``), or of one label built on a common part,
   compete for the same region and only the most probable survives (a MAP estimate
@@ -13,6 +14,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from hmlv.errors import ConfigError
@@ -165,7 +167,7 @@ def parse_quadrant_prior(text: str) -> dict[str, float]:
 
 
 def final_map(candidates: list[Detection], region_iou: float = 0.5,
-              share: float | None = 0.5, parts=()) -> list[Detection]:
+              share: float | None = 0.5, parts=(), constants=None) -> list[Detection]:
     """The final decision: drop explained parts, then MAP over labels per region.
 
     Parameters
@@ -185,6 +187,12 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
         (a square that the next layer read as a train's body), not an object of its
         own: it is explained, whether or not the whole was completed (active vision
         looks there for the rest).
+    constants : mapping, optional
+        The layer-0 geometry by constant name.  With it, a candidate of another
+        label can also be explained by a larger one whose box holds it when its
+        strokes *lie along* the whole's strokes, whatever their constants (a square
+        read on a train's own strokes, one side a segment re-extracted or merged
+        across two of them): see :func:`traced_fraction`.
 
     Returns
     -------
@@ -196,7 +204,8 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     pieces = [p.primitives for p in parts if not _object_part(p, candidates)]
     wholes = []
     for cand in candidates:
-        explained = (any(other is not cand and _explains(other, cand) for other in candidates)
+        explained = (any(other is not cand and _explains(other, cand, constants=constants)
+                         for other in candidates)
                      or any(cand.primitives < whole for whole in pieces))
         if not explained:
             wholes.append(cand)
@@ -264,7 +273,7 @@ def _shares(a: Detection, b: Detection, fraction: float | None) -> bool:
 
 
 def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
-              min_shared: float = 0.3) -> bool:
+              min_shared: float = 0.3, constants=None, min_traced: float = 0.75) -> bool:
     """Whether ``part`` is a part of the larger object ``whole``.
 
     Its support is part of the whole's support; or its box lies inside the whole's
@@ -273,7 +282,9 @@ def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
     copies the whole does not).  A reading of the same label that is worse (lower
     score, then lower quality) is a rival, not a whole: the two compete for the region
     instead, and a well-graded reading does not yield to a worse one that merely adds
-    a stroke."""
+    a stroke.  With the layer-0 ``constants``, a candidate of another label inside
+    the whole's box is also a part of it when at least ``min_traced`` of its
+    primitives lie along the whole's strokes (:func:`traced_fraction`)."""
     if whole.label == part.label and (whole.score, whole.quality) < (part.score, part.quality):
         return False
     if part.primitives < whole.primitives:
@@ -281,11 +292,67 @@ def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
     if len(whole.primitives) <= len(part.primitives) or not part.primitives:
         return False
     shared = len(part.primitives & whole.primitives)
-    if shared < min_shared * len(part.primitives):
+    if shared >= min_shared * len(part.primitives):
+        return _holds(whole.bbox, part.bbox, inside_px)
+    if constants is None or whole.label == part.label:
         return False
-    (px, py, pw, ph), (wx, wy, ww, wh) = part.bbox, whole.bbox
-    return (px >= wx - inside_px and py >= wy - inside_px
-            and px + pw <= wx + ww + inside_px and py + ph <= wy + wh + inside_px)
+    slack = max(inside_px, _TRACE_TOL * max(part.bbox[2], part.bbox[3]))
+    return (_holds(whole.bbox, part.bbox, slack)
+            and traced_fraction(part.primitives, whole.primitives, constants,
+                                slack) >= min_traced)
+
+
+def _holds(outer, inner, slack: float) -> bool:
+    """Whether box ``inner`` lies inside box ``outer`` give or take ``slack`` pixels."""
+    (px, py, pw, ph), (wx, wy, ww, wh) = inner, outer
+    return (px >= wx - slack and py >= wy - slack
+            and px + pw <= wx + ww + slack and py + ph <= wy + wh + slack)
+
+
+#: how far (as a fraction of the part's longer box side) a stroke may lie from the
+#: whole's strokes and still be one of them, and its box outside the whole's
+_TRACE_TOL = 0.05
+
+
+def traced_fraction(part: frozenset, whole: frozenset, constants, tolerance: float) -> float:
+    """Fraction of the constants ``part`` that are in ``whole`` or, for line segments,
+    lie along the line segments of ``whole``: five points spread over the segment,
+    ends included, each within ``tolerance`` pixels of one of them.
+
+    Examples
+    --------
+    >>> from hmlv.vision.geometry import Line
+    >>> geometry = {"A": Line((0, 0), (100, 0)), "B": Line((0, 2), (60, 3)),
+    ...             "C": Line((0, 0), (0, 50))}
+    >>> traced_fraction(frozenset({"B", "C"}), frozenset({"A"}), geometry, 4.0)
+    0.5
+    """
+    if not part:
+        return 0.0
+    segments = [(g.p1, g.p2) for g in (constants.get(n) for n in whole)
+                if g is not None and g.kind == "line"]
+    traced = 0
+    for name in part:
+        geom = constants.get(name)
+        if name in whole:
+            traced += 1
+        elif geom is not None and geom.kind == "line" and segments:
+            traced += all(min(_point_segment(_lerp(geom.p1, geom.p2, t), a, b)
+                              for a, b in segments) <= tolerance
+                          for t in (0.0, 0.25, 0.5, 0.75, 1.0))
+    return traced / len(part)
+
+
+def _lerp(a, b, t: float) -> tuple[float, float]:
+    return (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+
+
+def _point_segment(p, a, b) -> float:
+    """Distance from point ``p`` to the segment ``a``-``b``."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    norm = dx * dx + dy * dy
+    t = 0.0 if norm == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / norm))
+    return math.hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy)
 
 
 def quadrant_box(quadrant: str, size: tuple[int, int]) -> tuple[int, int, int, int]:

@@ -143,3 +143,47 @@ def test_a_worse_reading_of_one_label_on_more_strokes_does_not_explain_a_better_
     better = Detection("train", (0, 0, 240, 150), 0.6, ("TF2", "SQ9"),
                        frozenset({"L1", "L2", "L3", "L9", "S1", "S2"}), quality=0.95)
     assert [d.parts for d in final_map([better, good])] == [("TF2", "SQ9")]
+
+
+def _square_on_train_strokes():
+    """A train (body and cab) and a false square read on its strokes: one side is the
+    train's own constant, the others re-extracted copies lying along its strokes
+    (the top a segment drawn across two offset strokes, 2 px apart)."""
+    geometry = {
+        "L1": Line((0, 100), (100, 100)), "L2": Line((100, 100), (100, 200)),
+        "L3": Line((0, 200), (100, 200)), "L4": Line((0, 100), (0, 200)),
+        "L5": Line((100, 100), (160, 100)), "L6": Line((160, 100), (160, 200)),
+        "L7": Line((100, 200), (160, 200)),
+        # re-extracted copies: the square (40..160) x (100..200) on the train's strokes
+        "L8": Line((40, 98), (160, 102)), "L9": Line((160, 101), (160, 199)),
+        "L10": Line((41, 100), (41, 200)),
+    }
+    train = det("train", (0, 100, 160, 130), 0.49,
+                {"L1", "L2", "L3", "L4", "L5", "L6", "L7", "S1", "S2"})
+    square = det("square", (40, 98, 120, 102), 0.79, {"L8", "L9", "L3", "L10"})
+    return geometry, train, square
+
+
+def test_a_square_traced_on_a_trains_strokes_is_explained_by_it():
+    geometry, train, square = _square_on_train_strokes()
+    # by constants alone the square shares one stroke in four: it beats the train
+    assert [d.label for d in final_map([square, train])] == ["square"]
+    # its strokes lie along the train's: it is a reading of the train's strokes
+    assert [d.label for d in final_map([square, train], constants=geometry)] == ["train"]
+
+
+def test_a_square_off_the_trains_strokes_is_not_explained_by_it():
+    geometry, train, square = _square_on_train_strokes()
+    # the square's left side 30 px inside the body, not on any of its strokes: two of
+    # four strokes lie along the train's, fewer than three in four
+    geometry = dict(geometry, L10=Line((70, 100), (70, 200)),
+                    L9=Line((130, 100), (130, 200)))
+    assert [d.label for d in final_map([square, train], constants=geometry)] == ["square"]
+
+
+def test_a_traced_square_outside_the_trains_box_is_not_explained():
+    geometry, train, square = _square_on_train_strokes()
+    wide = det("square", (40, 98, 160, 102), 0.79, set(square.primitives))
+    # 40 px out of the train's box: a reading of its own (here beside the train)
+    assert [d.label for d in final_map([wide, train], constants=geometry)] == [
+        "square", "train"]
