@@ -17,8 +17,9 @@ view:
    as far as the typical gap measured on the image;
 5. :func:`drawing_primitives` or :func:`scene_primitives` - sectors and line
    segments: in drawings, curves standing alone first, then Hough segments on the band
-   with the stroke repairs (short strokes from their thin edges, corners closed along
-   drawn gaps, strokes shared by shapes side by side split), then curves joined to
+   with the stroke repairs (segments merged across two offset parallel strokes split at
+   the step, short strokes from their thin edges, corners closed along drawn gaps,
+   strokes shared by shapes side by side split), then curves joined to
    lines; in scenes, polygon sides of the thin edge chains and near-exact curves;
 6. :func:`circle_sectors` - Hough circles refined onto their outline (scenes);
 7. :func:`corner_points` and :func:`textures_of` - eigenvalue corners scored by
@@ -92,6 +93,7 @@ from hmlv.vision.operators.lines import (
     longest_on_band,
     merge_segments,
     split_at_junctions,
+    split_at_steps,
     straight_segments,
     stroke_wobble,
 )
@@ -160,6 +162,11 @@ BENT_JOIN_DEG = 15.0
 #: drawings: second Hough transform on the thin edges of unexplained strokes:
 #: threshold, shortest segment, largest gap
 EDGE_HOUGH = (20, 20.0, 3.0)
+#: drawings: a segment merged across two parallel strokes (a train's cab side a few
+#: pixels beside the body's) is split where they step aside by at least this many
+#: pixels (scaled with the strokes) and this many times the strokes' measured wobble (a
+#: hand's wander is no step)
+STEP_MIN_PX, STEP_WOBBLE = 1.5, 3.0
 #: drawings: a line end stopping this short (pixels) of another line, over a drawn gap,
 #: moves onto it
 CORNER_REACH_PX = 24.0
@@ -559,7 +566,8 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
     """Stage 5 for line drawings: curves, Hough segments and the stroke repairs.
 
     Curves standing alone are fitted and erased first (so the Hough transform cannot
-    cut them into chords); Hough segments of the band are merged, checked for
+    cut them into chords); Hough segments of the band are merged, split where a merge
+    ran across two offset parallel strokes (:func:`_split_steps`), checked for
     straightness on the centre lines, shortened by the dilation, and cut to their run
     on the drawing; curves joined to lines are fitted once the lines are erased; short
     strokes neither explains are taken from their thin edges; lines along sectors are
@@ -590,8 +598,9 @@ def drawing_primitives(maps: EdgeMaps, estimate: ImageEstimate, p: VisionParams,
                 "min_support": MIN_SUPPORT, "extend_px": EXTEND_PX * s}
     raw = hough_segments(band, threshold=hl.threshold, min_length=hl.min_length * zoom,
                          max_gap=hl.max_gap * zoom, rho=1.0, theta_deg=1.0)
-    segs = merge_segments(raw, **merge)
     ridge = centreline_points(closed, maps.ridge)
+    segs = _split_steps(merge_segments(raw, **merge), ridge, maps.edges, estimate, s,
+                        hl.min_length * zoom)
     segs = straight_segments(segs, ridge, **straight)
     segs = merge_segments(segs, **merge)
     if clean:
@@ -890,6 +899,30 @@ def _lines_on_edges(segs: np.ndarray, edges: np.ndarray, rest: np.ndarray, merge
     if len(thin) == 0:
         return segs
     return merge_segments(np.vstack([segs, _shorten(thin, DILATE_ITERATIONS)]), **merge)
+
+
+def _split_steps(segs: np.ndarray, ridge: np.ndarray, edges: np.ndarray,
+                 estimate: ImageEstimate, scale: float, min_length: float) -> np.ndarray:
+    """``segs`` with the segments merged across two offset parallel strokes split at
+    the step (:func:`~hmlv.vision.operators.lines.split_at_steps`).
+
+    Merging the Hough segments joins two parallel strokes a few pixels apart into one
+    segment tilted across both, which the straightness check and the cut to the drawing
+    then drop or shorten: the sides of a train's body, front and cab are lost.  The
+    least step is the larger of :data:`STEP_MIN_PX` and :data:`STEP_WOBBLE` times the
+    strokes' measured wobble (:func:`~hmlv.vision.operators.lines.stroke_wobble`);
+    pieces are at least twice :data:`STRIP_PX` long; lengths scale with the strokes.
+    """
+    if len(segs) == 0:
+        return segs
+    strip = STRIP_PX * scale
+    wobble = stroke_wobble(segs, ridge, strip_px=strip, min_length=min_length)
+    ys, xs = nonzero_yx(edges)
+    return split_at_steps(segs, ridge, strip_px=strip,
+                          min_step_px=max(STEP_MIN_PX * scale, STEP_WOBBLE * wobble),
+                          min_piece_px=2.0 * strip,
+                          edges=np.stack([xs, ys], axis=1).astype(np.float64),
+                          half_width_px=0.5 * estimate.stroke_px)
 
 
 def _shorten(segs: np.ndarray, amount: float) -> np.ndarray:
