@@ -4,7 +4,8 @@
 * :func:`final_map` turns the thresholded object atoms into detections: a
   candidate whose support is part of another candidate's support (or, with
   constants re-extracted by active vision, mostly part of it, or with the
-  layer-0 geometry, of another label and lying along its strokes, inside its box)
+  layer-0 geometry, of another label and mostly lying along its strokes, inside its
+  box, or of another label, on one of its constants and mostly inside its box)
   is explained by that whole object and dropped; candidates whose boxes
   overlap (IoU at least ``region_iou``), or of one label built on a common part,
   compete for the same region and only the most probable survives (a MAP estimate
@@ -204,8 +205,10 @@ def final_map(candidates: list[Detection], region_iou: float = 0.5,
     pieces = [p.primitives for p in parts if not _object_part(p, candidates)]
     wholes = []
     for cand in candidates:
-        explained = (any(other is not cand and _explains(other, cand, constants=constants)
-                         for other in candidates)
+        explained = (any(other is not cand
+                             and _explains(other, cand, constants=constants,
+                                           region_iou=region_iou)
+                             for other in candidates)
                      or any(cand.primitives < whole for whole in pieces))
         if not explained:
             wholes.append(cand)
@@ -273,7 +276,7 @@ def _shares(a: Detection, b: Detection, fraction: float | None) -> bool:
 
 
 def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
-              min_shared: float = 0.3, constants=None, min_traced: float = 0.75) -> bool:
+              min_shared: float = 0.3, constants=None, region_iou: float = 0.5) -> bool:
     """Whether ``part`` is a part of the larger object ``whole``.
 
     Its support is part of the whole's support; or its box lies inside the whole's
@@ -283,8 +286,15 @@ def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
     score, then lower quality) is a rival, not a whole: the two compete for the region
     instead, and a well-graded reading does not yield to a worse one that merely adds
     a stroke.  With the layer-0 ``constants``, a candidate of another label inside
-    the whole's box is also a part of it when at least ``min_traced`` of its
-    primitives lie along the whole's strokes (:func:`traced_fraction`)."""
+    the whole's box is also a part of it when more than :data:`_TRACED_MAJORITY` of
+    its primitives lie along the whole's strokes (:func:`traced_fraction`): most of
+    its strokes belong to the whole, and a stroke belongs to one object.  So is a
+    candidate of another label with at least :data:`_NESTED_SHARED` of its box inside
+    the whole's, though it reaches past it, that is built on ``min_shared`` of the
+    whole's strokes (a cone on a train's wheel and two strokes across both wheels), or
+    on one of them when the two compete for one region (IoU at least ``region_iou``:
+    a square on a train's body closed by a line across its wheels), as a stroke
+    belongs to one object."""
     if whole.label == part.label and (whole.score, whole.quality) < (part.score, part.quality):
         return False
     if part.primitives < whole.primitives:
@@ -292,14 +302,20 @@ def _explains(whole: Detection, part: Detection, inside_px: float = 4.0,
     if len(whole.primitives) <= len(part.primitives) or not part.primitives:
         return False
     shared = len(part.primitives & whole.primitives)
-    if shared >= min_shared * len(part.primitives):
-        return _holds(whole.bbox, part.bbox, inside_px)
-    if constants is None or whole.label == part.label:
+    enough = shared >= min_shared * len(part.primitives)
+    if enough and _holds(whole.bbox, part.bbox, inside_px):
+        return True
+    if whole.label == part.label:
+        return False
+    if (shared and (enough or iou(part.bbox, whole.bbox) >= region_iou)
+            and inside_fraction(part.bbox, whole.bbox) >= _NESTED_SHARED):
+        return True
+    if constants is None:
         return False
     slack = max(inside_px, _TRACE_TOL * max(part.bbox[2], part.bbox[3]))
     return (_holds(whole.bbox, part.bbox, slack)
             and traced_fraction(part.primitives, whole.primitives, constants,
-                                slack) >= min_traced)
+                                slack) > _TRACED_MAJORITY)
 
 
 def _holds(outer, inner, slack: float) -> bool:
@@ -312,6 +328,15 @@ def _holds(outer, inner, slack: float) -> bool:
 #: how far (as a fraction of the part's longer box side) a stroke may lie from the
 #: whole's strokes and still be one of them, and its box outside the whole's
 _TRACE_TOL = 0.05
+#: a part of another label is explained by a whole when more than this fraction of its
+#: primitives lie along the whole's strokes: three of a square's four sides, two of a
+#: triangle's three (a sliver read between two of a train's strokes and a copy of a
+#: third), a cone's two sides (its sector is traced only when it is the whole's own)
+_TRACED_MAJORITY = 0.5
+#: a part of another label on a whole's own constants is explained by it when at least
+#: this fraction of its box lies inside the whole's, though its other strokes leave the
+#: whole's (it reaches past it): a stroke belongs to one object
+_NESTED_SHARED = 0.75
 
 
 def traced_fraction(part: frozenset, whole: frozenset, constants, tolerance: float) -> float:

@@ -146,9 +146,10 @@ def test_a_worse_reading_of_one_label_on_more_strokes_does_not_explain_a_better_
 
 
 def _square_on_train_strokes():
-    """A train (body and cab) and a false square read on its strokes: one side is the
-    train's own constant, the others re-extracted copies lying along its strokes
-    (the top a segment drawn across two offset strokes, 2 px apart)."""
+    """A train (body and cab) and a false square read on its strokes: every side a
+    re-extracted copy lying along its strokes (the top a segment drawn across two
+    offset strokes, 2 px apart; the bottom one across two strokes end to end) but the
+    left, which lies on none of them."""
     geometry = {
         "L1": Line((0, 100), (100, 100)), "L2": Line((100, 100), (100, 200)),
         "L3": Line((0, 200), (100, 200)), "L4": Line((0, 100), (0, 200)),
@@ -156,17 +157,17 @@ def _square_on_train_strokes():
         "L7": Line((100, 200), (160, 200)),
         # re-extracted copies: the square (40..160) x (100..200) on the train's strokes
         "L8": Line((40, 98), (160, 102)), "L9": Line((160, 101), (160, 199)),
-        "L10": Line((41, 100), (41, 200)),
+        "L10": Line((41, 100), (41, 200)), "L11": Line((40, 200), (160, 200)),
     }
     train = det("train", (0, 100, 160, 130), 0.49,
                 {"L1", "L2", "L3", "L4", "L5", "L6", "L7", "S1", "S2"})
-    square = det("square", (40, 98, 120, 102), 0.79, {"L8", "L9", "L3", "L10"})
+    square = det("square", (40, 98, 120, 102), 0.79, {"L8", "L9", "L11", "L10"})
     return geometry, train, square
 
 
 def test_a_square_traced_on_a_trains_strokes_is_explained_by_it():
     geometry, train, square = _square_on_train_strokes()
-    # by constants alone the square shares one stroke in four: it beats the train
+    # by constants alone the square shares no stroke: it beats the train
     assert [d.label for d in final_map([square, train])] == ["square"]
     # its strokes lie along the train's: it is a reading of the train's strokes
     assert [d.label for d in final_map([square, train], constants=geometry)] == ["train"]
@@ -187,3 +188,44 @@ def test_a_traced_square_outside_the_trains_box_is_not_explained():
     # 40 px out of the train's box: a reading of its own (here beside the train)
     assert [d.label for d in final_map([wide, train], constants=geometry)] == [
         "square", "train"]
+
+
+def test_a_triangle_with_two_sides_on_a_trains_strokes_is_explained_by_it():
+    geometry, train, _ = _square_on_train_strokes()
+    # a sliver read between the body's right side and the cab's bottom, its third
+    # side a stroke on none of the train's: two of its three sides are the train's
+    geometry = dict(geometry, T1=Line((100, 110), (100, 198)), T2=Line((102, 200), (150, 200)),
+                    T3=Line((100, 110), (150, 199)))
+    sliver = det("triangle", (100, 110, 50, 90), 0.74, {"T1", "T2", "T3"})
+    assert [d.label for d in final_map([sliver, train], constants=geometry)] == ["train"]
+    # one side of three on the train's strokes is no majority
+    geometry = dict(geometry, T2=Line((110, 190), (150, 190)))
+    assert [d.label for d in final_map([sliver, train], constants=geometry)] == [
+        "triangle", "train"]
+
+
+def test_a_reading_on_a_wholes_own_strokes_reaching_past_its_box_is_explained_by_it():
+    _, train, _ = _square_on_train_strokes()
+    # a cone on one of the train's wheels and two strokes across both wheels, below
+    # the train's box: one of its three constants the train's, five sixths of its box
+    # inside the train's
+    cone = det("cone", (0, 180, 60, 60), 0.65, {"S1", "M1", "M2"})
+    assert [d.label for d in final_map([cone, train])] == ["train"]
+    # the same reading mostly below the train is an object of its own beside it
+    below = det("cone", (0, 215, 60, 60), 0.65, {"S1", "M1", "M2"})
+    assert [d.label for d in final_map([below, train])] == ["cone", "train"]
+
+
+def test_a_rival_on_one_of_a_wholes_strokes_is_explained_by_it():
+    _, train, _ = _square_on_train_strokes()
+    # a square on the body's left side closed by a line across the wheels: one stroke
+    # in four is the train's, it competes for the train's region (IoU 0.7) and lies
+    # mostly inside its box; without the rule it would beat the train
+    square = det("square", (0, 110, 125, 125), 0.79, {"L4", "M1", "M2", "M3"})
+    assert [d.label for d in final_map([square, train])] == ["train"]
+    # sharing no stroke, it is the train's rival: the more probable wins
+    apart = det("square", (0, 110, 125, 125), 0.79, {"M4", "M1", "M2", "M3"})
+    assert [d.label for d in final_map([apart, train])] == ["square"]
+    # one stroke in four and a small part of the train's region: an object of its own
+    small = det("square", (0, 180, 60, 60), 0.79, {"L4", "M1", "M2", "M3"})
+    assert [d.label for d in final_map([small, train])] == ["square", "train"]

@@ -28,7 +28,7 @@ from hmlv.vision.routines.tolerances import Tolerances
 __all__ = ["Quality", "QUALITIES", "get_quality", "junction_score", "edge_support",
            "corner_pair_quality", "box_edges", "hidden_corner_depth", "face_side_ratio",
            "face_angle_deviation", "box_aspect",
-           "box_quality"]
+           "box_quality", "face_corners", "square_shape"]
 
 
 @dataclass(frozen=True)
@@ -350,11 +350,66 @@ def face_side_ratio(squares: np.ndarray) -> np.ndarray:
     return ratio.min(axis=1)
 
 
+def face_corners(ls1: np.ndarray, ls2: np.ndarray) -> np.ndarray:
+    """The four corners ``[n, 4, 2]`` of the faces of two L-structures at opposite
+    corners (rows ``(e1, v, e2)``), in angular order around their centroid: the two
+    vertices and the arm ends merged pairwise, as
+    :meth:`hmlv.vision.geometry.SquareFace.points` builds them.
+
+    Examples
+    --------
+    >>> face_corners(np.array([[10.0, 0, 0, 0, 0, 10]]),
+    ...              np.array([[0.0, 10, 10, 10, 10, 0]])).tolist()
+    [[[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]]
+    """
+    a = np.asarray(ls1, dtype=np.float64).reshape(-1, 3, 2)
+    b = np.asarray(ls2, dtype=np.float64).reshape(-1, 3, 2)
+    near = (np.linalg.norm(a[:, 0] - b[:, 0], axis=1) + np.linalg.norm(a[:, 2] - b[:, 2], axis=1)
+            <= np.linalg.norm(a[:, 0] - b[:, 2], axis=1)
+            + np.linalg.norm(a[:, 2] - b[:, 0], axis=1))[:, None]
+    m1 = np.where(near, (a[:, 0] + b[:, 0]) / 2, (a[:, 0] + b[:, 2]) / 2)
+    m2 = np.where(near, (a[:, 2] + b[:, 2]) / 2, (a[:, 2] + b[:, 0]) / 2)
+    p = np.stack([a[:, 1], m1, b[:, 1], m2], axis=1)
+    d = p - p.mean(axis=1, keepdims=True)
+    order = np.argsort(np.arctan2(d[:, :, 1], d[:, :, 0]), axis=1, kind="stable")
+    return np.take_along_axis(p, order[:, :, None], axis=1)
+
+
+def square_shape(args: list[np.ndarray], lines: np.ndarray, tol: Tolerances) -> np.ndarray:
+    """How square the face of a ``square(lstruct, lstruct)`` atom is, in [0, 1].
+
+    ``1 - worst / 2``, ``worst`` the larger of the face's side spread (largest
+    ``|side - mean| / mean``) over ``square_side_rel`` and its corner error (largest
+    deviation from 90 degrees) over ``square_angle_deg``: at least 0.5 exactly when
+    ``isSquare`` accepts the face, as the train's layers require of their faces.  The
+    square rule checks only that two L's close a quadrilateral, so a face of two
+    neighbouring squares' L's (a train's body and the line across its wheels) passes it
+    at any aspect.  ``lines`` is not read.
+
+    Examples
+    --------
+    >>> from hmlv.vision.routines.tolerances import Tolerances
+    >>> square = [np.array([[10.0, 0, 0, 0, 0, 10]]), np.array([[0.0, 10, 10, 10, 10, 0]])]
+    >>> oblong = [np.array([[30.0, 0, 0, 0, 0, 10]]), np.array([[0.0, 10, 30, 10, 30, 0]])]
+    >>> tol = Tolerances()
+    >>> float(square_shape(square, None, tol)[0]), float(square_shape(oblong, None, tol)[0])
+    (1.0, 0.0)
+    """
+    p = face_corners(args[0], args[1])
+    sides = np.linalg.norm(np.roll(p, -1, axis=1) - p, axis=2)
+    mean = sides.mean(axis=1)
+    spread = np.abs(sides - mean[:, None]).max(axis=1) / np.maximum(mean, 1e-12)
+    worst = np.maximum(spread / tol.square_side_rel,
+                       face_angle_deviation(p.reshape(-1, 8)) / tol.square_angle_deg)
+    return np.where(mean > 0, np.clip(1.0 - 0.5 * worst, 0.0, 1.0), 0.0)
+
+
 #: manifest name -> quality score
 QUALITIES: dict[str, Quality] = {
     "edgeSupport": Quality("edgeSupport", ("corner", "corner"), "line", corner_pair_quality),
     "boxEdgeSupport": Quality("boxEdgeSupport", ("squarecorners", "lstruct"), "line",
                               box_quality),
+    "squareShape": Quality("squareShape", ("lstruct", "lstruct"), "line", square_shape),
 }
 
 
