@@ -4,8 +4,10 @@ The spatial routines answer true or false within tolerances, so every candidate 
 passes them gets the same marginal (all corner pairs of an image are equally
 probable).  The runner still has to choose which of them to propagate when there are
 more than a layer's part cap (``interface.max_parts``); these scores, in ``[0, 1]``,
-say which candidates the layer-0 segments support best.  They never enter the MLN:
-they only order equally probable parts (see ``mln_files/README.md``, Part quality).
+say which candidates the layer-0 segments support best (or, ``squareShape``, which
+faces are square).  They never enter the MLN: they only order equally probable parts
+and, with a model's decision ``min_quality``, drop poorly graded candidates (see
+``mln_files/README.md``, Part quality).
 
 Each score is a vectorised function ``score(args, context, tol) -> float[n]``: ``args``
 holds one row array (:func:`hmlv.vision.routines.as_array`) per argument of the graded
