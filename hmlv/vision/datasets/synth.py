@@ -36,6 +36,7 @@ import numpy as np
 from hmlv.errors import ConfigError, did_you_mean
 
 from .files import write_png
+from .image_sets import balanced
 from .noise import apply_noise, format_noise, parse_noise
 from .shapes import (
     CONE_BASES,
@@ -509,15 +510,6 @@ def _break(
     return runs
 
 
-def _balanced(items: Sequence, count: int, rng: np.random.Generator) -> list:
-    """``count`` items cycling through ``items``, shuffled (balanced counts)."""
-    if count == 0:
-        return []
-    tiled = [items[i % len(items)] for i in range(count)]
-    order = rng.permutation(count)
-    return [tiled[i] for i in order]
-
-
 def generate_synthetic_set(
     outdir: str | os.PathLike,
     n_images: int,
@@ -573,8 +565,8 @@ def generate_synthetic_set(
         entries = list(read_truth(truth_path).images)
     taken = {entry.image for entry in entries}
     total = n_images * spec.n_objects
-    labels = _balanced(spec.classes, total, rng)
-    rotations = _balanced(spec.rotations, total, rng)
+    labels = balanced(spec.classes, total, rng)
+    rotations = balanced(spec.rotations, total, rng)
     index = 0
     for i in range(n_images):
         while f"{prefix}{index:04d}.png" in taken:
